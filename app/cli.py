@@ -1,0 +1,119 @@
+"""The ``lfd-studio`` command line.
+
+Every subcommand lives in its own module under :mod:`app.commands` and is
+imported only when it runs, so ``lfd-studio --help`` stays fast. Each handler
+takes the parsed :class:`argparse.Namespace` and returns an exit code.
+Errors from our packages (``ValueError`` subclasses with a readable message)
+become one line on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+
+def _add_json(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="lfd-studio",
+        description="LfD Studio: teach, learn and execute an RJ45 insertion by demonstration.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    p = sub.add_parser("run", help="headless scripted insertion in the cell, then `bench sim`")
+    _add_json(p)
+    p.set_defaults(handler="app.commands.run")
+
+    p = sub.add_parser("serve", help="the studio: REST API, live simulation and 3D view")
+    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--port", type=int, default=8000)
+    p.add_argument("--viser-port", type=int, default=8080)
+    p.add_argument("--data", default=None, help="store folder (default ./studio-data or LFD_STUDIO_DATA)")
+    p.add_argument("--lite", action="store_true", help="light rendering: no shadows, no environment map")
+    p.add_argument("--token", default=None, help="bearer token (or LFD_STUDIO_TOKEN)")
+    p.set_defaults(handler="app.commands.serve")
+
+    demo = sub.add_parser("demo", help="demonstrations").add_subparsers(
+        dest="demo_command", metavar="ACTION", required=True
+    )
+    p = demo.add_parser("synth", help="synthesise scripted human-like demonstrations")
+    p.add_argument("--count", type=int, default=6)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--rate", type=float, default=100.0, help="recording rate [Hz], 50 to 1000")
+    p.add_argument("--out", required=True, help="output folder")
+    _add_json(p)
+    p.set_defaults(handler="app.commands.demo")
+
+    p = sub.add_parser("learn", help="SMMD-DTW alignment + GMM/GMR reference from demonstrations")
+    p.add_argument("--demos", required=True, help="folder written by `demo synth`")
+    p.add_argument("--clusters", type=int, default=10)
+    p.add_argument("--components", type=int, default=12)
+    p.add_argument("--out", required=True, help="model file (.npz)")
+    _add_json(p)
+    p.set_defaults(handler="app.commands.learn")
+
+    p = sub.add_parser("execute", help="execute a learned model with admittance control")
+    p.add_argument("--model", required=True)
+    p.add_argument("--vibration-hz", type=float, default=None)
+    p.add_argument("--amplitude-mm", type=float, default=None)
+    p.add_argument("--shift-mm", type=float, default=None)
+    p.add_argument("--no-admittance", action="store_true")
+    p.add_argument("--force-unsafe", action="store_true", help="execute even if the dry run refuses")
+    _add_json(p)
+    p.set_defaults(handler="app.commands.execute")
+
+    exp = sub.add_parser("experiment", help="the paper's experiments").add_subparsers(
+        dest="experiment_command", metavar="NAME", required=True
+    )
+    p = exp.add_parser("vibration", help="Table 1: insertion under fixture vibration")
+    p.add_argument("--freqs", type=float, nargs="+", default=[0.5, 1.0, 1.5])
+    p.add_argument("--amplitude-mm", type=float, default=1.0)
+    p.add_argument("--model", default=None)
+    p.add_argument("--out", required=True)
+    _add_json(p)
+    p.set_defaults(handler="app.commands.experiment")
+    p = exp.add_parser("disturbance", help="labelled sweep of disturbance classification")
+    p.add_argument("--model", default=None)
+    _add_json(p)
+    p.set_defaults(handler="app.commands.experiment")
+
+    bench = sub.add_parser("bench", help="benchmarks (JSON)").add_subparsers(
+        dest="bench_command", metavar="TARGET", required=True
+    )
+    for name, text in (
+        ("sim", "cell real-time factor and controller cost"),
+        ("teach", "recording overhead and demonstration synthesis time"),
+        ("learn", "DTW/GMR throughput against dtaidistance, tslearn and gmr"),
+        ("serve", "live server: real-time ratio, state latency, scene push cost"),
+        ("execute", "admittance + evaluation cost per control step"),
+    ):
+        p = bench.add_parser(name, help=text)
+        _add_json(p)
+        p.set_defaults(handler=f"app.commands.bench_{name}")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``lfd-studio`` console script."""
+    args = _parser().parse_args(argv)
+    module = importlib.import_module(args.handler)
+    try:
+        return int(module.main(args) or 0)
+    except ValueError as exc:  # our error hierarchy derives from ValueError
+        print(f"lfd-studio: error: {exc}", file=sys.stderr)
+        return 2
+    except FileNotFoundError as exc:
+        print(f"lfd-studio: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

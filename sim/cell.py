@@ -1,0 +1,284 @@
+"""The headless RJ45 assembly cell: reset, step, targets, disturbances, snapshots.
+
+One :class:`Cell` owns one ``MjModel``/``MjData`` pair. Nothing else should
+call ``mj_step`` on its data. Each physics step (1 ms by default) runs the
+Cartesian impedance controller and the fixture's slide actuator first.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from sim.disturbance import Disturbance
+from sim.errors import InvalidParameter
+from sim.impedance import ImpedanceController, ImpedanceGains
+from sim.kinematics import R_DOWN, mat_to_quat, solve_ik
+from sim.scene import CellGeometry, build_model
+
+#: IK seed giving an elbow-up posture above the jack.
+_Q_SEED = np.array([0.1, 0.1, -0.1, -2.4, 0.0, 0.96, 2.34])
+#: Fixture slide servo gains [N/m], [N s/m].
+_FIXTURE_KP, _FIXTURE_KV = 2.0e5, 1.5e3
+#: How far in XY the tip may be from the jack's axis and still count as "in" [m].
+_IN_JACK_XY = 0.002
+#: The latch counts as engaged once the tab has returned past this fraction of its rest angle.
+_LATCH_RETURN = 0.6
+#: Success tolerance below full depth (the paper's 1 mm maximum acceptable error) [m].
+_DEPTH_TOL = 0.001
+
+
+@dataclass(frozen=True, kw_only=True)
+class CellConfig:
+    """Parameters of the cell.
+
+    Attributes:
+        geometry: plug, jack and fixture dimensions.
+        timestep: physics step and control period [s] (1 ms = 1 kHz control).
+        gains: impedance gains used at reset.
+        home_height: TCP height above the jack's mouth at reset [m].
+    """
+
+    geometry: CellGeometry = field(default_factory=CellGeometry)
+    timestep: float = 0.001
+    gains: ImpedanceGains = field(default_factory=ImpedanceGains)
+    home_height: float = 0.06
+
+    def __post_init__(self) -> None:
+        if not 1e-4 <= self.timestep <= 0.002:
+            raise InvalidParameter(f"timestep must be within [0.1, 2] ms, got {self.timestep}")
+        if not 0.0 <= self.home_height <= 0.3:
+            raise InvalidParameter(f"home_height must be within [0, 0.3] m, got {self.home_height}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class CellState:
+    """Immutable snapshot of the cell (base frame, SI units).
+
+    Attributes:
+        time: simulation time [s].
+        q: (7,) arm joint positions [rad].
+        tcp_position: (3,) plug tip position [m].
+        tcp_quat: (4,) plug orientation, wxyz.
+        tcp_velocity: (6,) linear [m/s] and angular [rad/s] velocity.
+        target: (3,) commanded TCP position [m].
+        force: (3,) force the environment exerts on the plug, weight compensated [N].
+        torque: (3,) torque the environment exerts on the plug about the sensor site [N m].
+        fixture_offset: fixture position along Y relative to home [m].
+        depth: insertion depth (0 at the mouth, positive inside; 0 outside the jack) [m].
+        latch_angle: latch tab angle [rad] (rest angle outward, 0 pressed flush).
+        latch: the tab has snapped out behind the lip.
+        success: full depth (within 1 mm) with the latch engaged.
+    """
+
+    time: float
+    q: np.ndarray
+    tcp_position: np.ndarray
+    tcp_quat: np.ndarray
+    tcp_velocity: np.ndarray
+    target: np.ndarray
+    force: np.ndarray
+    torque: np.ndarray
+    fixture_offset: float
+    depth: float
+    latch_angle: float
+    latch: bool
+    success: bool
+
+    def as_dict(self) -> dict[str, object]:
+        out: dict[str, object] = {}
+        for k, v in self.__dict__.items():
+            out[k] = v.tolist() if isinstance(v, np.ndarray) else v
+        return out
+
+
+def _check_vec3(name: str, value: object) -> np.ndarray:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.shape != (3,):
+        raise InvalidParameter(f"{name} must be 3 numbers (x, y, z) [m], got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidParameter(f"{name} must be finite, got {arr.tolist()}")
+    return arr
+
+
+class Cell:
+    """The simulated cell with its impedance-controlled arm.
+
+    Example:
+        >>> cell = Cell()
+        >>> s = cell.reset()
+        >>> cell.set_target(s.tcp_position + [0, 0, -0.01])
+        >>> s = cell.step(500)
+    """
+
+    #: Workspace box for TCP targets [m]; targets outside are refused.
+    WORKSPACE = (np.array([0.2, -0.4, 0.0]), np.array([0.8, 0.4, 0.6]))
+
+    def __init__(self, config: CellConfig | None = None) -> None:
+        self.config = config or CellConfig()
+        g = self.config.geometry
+        self.geometry = g
+        self.model = build_model(g, self.config.timestep)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._tcp = m.site("tcp").id
+        self._ft = m.site("ft_site").id
+        self._plug = m.body("plug").id
+        self._latch_q = m.jnt_qposadr[m.joint("latch").id]
+        self._fix_q = m.jnt_qposadr[m.joint("fixture_slide").id]
+        self._fix_v = m.jnt_dofadr[m.joint("fixture_slide").id]
+        self._fix_u = m.actuator("fixture_slide").id
+        self._fs_adr = m.sensor_adr[m.sensor("ft_force").id]
+        self._ts_adr = m.sensor_adr[m.sensor("ft_torque").id]
+        self._plug_weight = m.body_subtreemass[self._plug] * m.opt.gravity  # (3,) [N]
+        self._fix_mass = float(m.body_subtreemass[m.body("fixture").id])
+        self.mouth_home = np.array([*g.jack_xy, g.mouth_height])
+        self.home_position = self.mouth_home + np.array([0.0, 0.0, self.config.home_height])
+        self.q_home = solve_ik(m, "tcp", self.home_position, R_DOWN, _Q_SEED)
+        self.controller = ImpedanceController(m, "tcp", self.q_home, self.config.gains)
+        self._vtcp = np.zeros(6)
+        self.reset()
+
+    # -- commands -----------------------------------------------------------
+
+    def reset(self, seed: int | None = None) -> CellState:
+        """Back to the home pose above the jack, disturbance off, gains from the config.
+
+        ``seed`` perturbs nothing in the physics (the cell is deterministic); it
+        is accepted so that callers can seed their own randomness uniformly.
+        """
+        del seed
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[:] = self.q_home
+        self.data.qpos[self._latch_q] = self.model.qpos_spring[self._latch_q]
+        self.data.qpos[self._fix_q] = 0.0
+        self._target = self.home_position.copy()
+        self._r_target = R_DOWN.copy()
+        self._f_ff: np.ndarray | None = None
+        self.controller.set_gains(self.config.gains)
+        self._disturbance = Disturbance()
+        mujoco.mj_forward(self.model, self.data)
+        # Hold the pose from the first instant: torques for the home target,
+        # then recompute so that sensors see the arm held, not falling.
+        self.data.ctrl[:7] = self.controller.compute(self.data, self._target, self._r_target)
+        mujoco.mj_forward(self.model, self.data)
+        return self.state()
+
+    def set_target(self, position: object) -> None:
+        """TCP target position (3,) [m], within :attr:`WORKSPACE`; orientation stays held."""
+        p = _check_vec3("target", position)
+        lo, hi = self.WORKSPACE
+        if np.any(p < lo) or np.any(p > hi):
+            raise InvalidParameter(
+                f"target {p.round(4).tolist()} is outside the workspace {lo.tolist()}..{hi.tolist()} m")
+        self._target = p
+
+    def set_force_feedforward(self, force: object | None) -> None:
+        """Extra force (3,) [N] the TCP applies, or None (used by admittance execution)."""
+        self._f_ff = None if force is None else _check_vec3("force feedforward", force)
+
+    def set_gains(self, gains: ImpedanceGains) -> None:
+        """New impedance gains; invalid gains raise and leave the old ones in force."""
+        self.controller.set_gains(gains)
+
+    def set_disturbance(self, disturbance: Disturbance) -> None:
+        """Start a fixture disturbance; its ``onset`` is relative to now."""
+        if not isinstance(disturbance, Disturbance):
+            raise InvalidParameter("set_disturbance takes a sim.Disturbance")
+        self._disturbance = Disturbance(
+            kind=disturbance.kind, amplitude=disturbance.amplitude,
+            frequency=disturbance.frequency, shift=disturbance.shift,
+            onset=self.data.time + disturbance.onset)
+
+    @property
+    def target(self) -> np.ndarray:
+        return self._target.copy()
+
+    @property
+    def disturbance(self) -> Disturbance:
+        return self._disturbance
+
+    # -- stepping -----------------------------------------------------------
+
+    def step(self, n: int = 1) -> CellState:
+        """Advance ``n`` physics steps (control at every step); returns the new state."""
+        if n < 0:
+            raise InvalidParameter(f"n must be >= 0, got {n}")
+        self.advance(n)
+        return self.state()
+
+    def advance(self, n: int = 1) -> None:
+        """Like :meth:`step` without building a snapshot (for hot loops)."""
+        m, d = self.model, self.data
+        ctrl = d.ctrl
+        ctrl_fn = self.controller.compute
+        dist = self._disturbance
+        fq, fv, fu = self._fix_q, self._fix_v, self._fix_u
+        for _ in range(n):
+            ctrl[:7] = ctrl_fn(d, self._target, self._r_target, self._f_ff)
+            if dist.kind != "none" or d.qpos[fq] != 0.0 or d.qvel[fv] != 0.0:
+                y, v, a = dist.offset(d.time)
+                ctrl[fu] = (_FIXTURE_KP * (y - d.qpos[fq]) + _FIXTURE_KV * (v - d.qvel[fv])
+                            + self._fix_mass * a)
+            else:
+                ctrl[fu] = 0.0
+            mujoco.mj_step(m, d)
+
+    # -- reading ------------------------------------------------------------
+
+    def wrench(self) -> tuple[np.ndarray, np.ndarray]:
+        """Force (3,) [N] and torque (3,) [N m] the environment exerts on the plug, base frame.
+
+        MuJoCo's force/torque sensors give what the flange exerts on the plug
+        subtree, in the site frame; rotating to the base frame, negating and
+        removing the subtree's weight (and its moment) leaves the contact wrench.
+        """
+        d = self.data
+        r = d.site_xmat[self._ft].reshape(3, 3)
+        f_site = d.sensordata[self._fs_adr:self._fs_adr + 3]
+        t_site = d.sensordata[self._ts_adr:self._ts_adr + 3]
+        force = -(r @ f_site) - self._plug_weight
+        lever = d.subtree_com[self._plug] - d.site_xpos[self._ft]
+        torque = -(r @ t_site) - np.cross(lever, self._plug_weight)
+        return force, torque
+
+    def mouth_position(self) -> np.ndarray:
+        """Current position of the jack's mouth centre (moves with the fixture) [m]."""
+        return self.mouth_home + np.array([0.0, self.data.qpos[self._fix_q], 0.0])
+
+    def insertion(self) -> tuple[float, float, bool, bool]:
+        """(depth [m], latch angle [rad], latch engaged, success)."""
+        d, g = self.data, self.geometry
+        tip = d.site_xpos[self._tcp]
+        mouth = self.mouth_position()
+        in_xy = bool(np.all(np.abs(tip[:2] - mouth[:2]) < _IN_JACK_XY))
+        depth = max(0.0, float(mouth[2] - tip[2])) if in_xy else 0.0
+        angle = float(d.qpos[self._latch_q])
+        rest = float(self.model.qpos_spring[self._latch_q])
+        latch = depth >= g.latch_depth and angle >= _LATCH_RETURN * rest
+        success = latch and depth >= g.depth - _DEPTH_TOL
+        return depth, angle, latch, success
+
+    def state(self) -> CellState:
+        """An immutable snapshot of the current state."""
+        d = self.data
+        mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_SITE, self._tcp, self._vtcp, 0)
+        force, torque = self.wrench()
+        depth, angle, latch, success = self.insertion()
+        return CellState(
+            time=float(d.time),
+            q=d.qpos[:7].copy(),
+            tcp_position=d.site_xpos[self._tcp].copy(),
+            tcp_quat=mat_to_quat(d.site_xmat[self._tcp].reshape(3, 3)),
+            tcp_velocity=np.concatenate([self._vtcp[3:], self._vtcp[:3]]),
+            target=self._target.copy(),
+            force=force,
+            torque=torque,
+            fixture_offset=float(d.qpos[self._fix_q]),
+            depth=depth,
+            latch_angle=angle,
+            latch=latch,
+            success=success,
+        )
