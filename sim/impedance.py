@@ -8,8 +8,8 @@
 with the 6-D pose error ``e = [p_target - p, rot_err]`` of the TCP, ``J`` the
 6x7 TCP Jacobian, ``b`` MuJoCo's bias forces (gravity, Coriolis) and the
 null-space posture term projected with the Moore-Penrose projector so that it
-produces no force at the TCP in statics. Everything is vectorised; one call
-costs a few tens of microseconds.
+produces no force at the TCP in statics. The arithmetic runs in one compiled
+kernel (:mod:`sim._impedance_kernel`); a call costs a few microseconds.
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from sim._impedance_kernel import impedance_torque
 from sim.errors import InvalidParameter
-from sim.kinematics import orientation_error
 
 #: Allowed translational stiffness per axis [N/m] and rotational [N m/rad].
 STIFFNESS_RANGE = (0.0, 5000.0)
@@ -83,8 +83,8 @@ class ImpedanceController:
         self._site = model.site(site).id
         self._jacp = np.zeros((3, model.nv))
         self._jacr = np.zeros((3, model.nv))
-        self._jac = np.zeros((6, 7))
-        self._eye7 = np.eye(7)
+        self._tau = np.zeros(7)
+        self._zero3 = np.zeros(3)
         self._q0 = np.asarray(q_posture, dtype=np.float64)[:7].copy()
         self._lim = model.actuator_ctrlrange[:7, 1].copy()
         self.set_gains(gains or ImpedanceGains())
@@ -108,21 +108,12 @@ class ImpedanceController:
         ``f_feedforward`` (3,) [N] is an extra force the TCP applies to the
         environment (the admittance loop's desired force), added in task space.
         """
-        m, sid, jac = self._model, self._site, self._jac
-        mujoco.mj_jacSite(m, data, self._jacp, self._jacr, sid)
-        jac[:3] = self._jacp[:, :7]
-        jac[3:] = self._jacr[:, :7]
-        qd = data.qvel[:7]
-        e = np.empty(6)
-        e[:3] = p_target - data.site_xpos[sid]
-        e[3:] = orientation_error(data.site_xmat[sid].reshape(3, 3), r_target)
-        wrench = self._k * e - self._d * (jac @ qd)
-        if f_feedforward is not None:
-            wrench[:3] += f_feedforward
-        jjt = jac @ jac.T
-        posture = self._kn * (self._q0 - data.qpos[:7]) - self._dn * qd
-        # Null-space projection: (I - J^T (J J^T)^-1 J) posture.
-        posture -= jac.T @ np.linalg.solve(jjt, jac @ posture)
-        tau = jac.T @ wrench + data.qfrc_bias[:7] + posture
-        np.clip(tau, -self._lim, self._lim, out=tau)
+        sid = self._site
+        mujoco.mj_jacSite(self._model, data, self._jacp, self._jacr, sid)
+        ff = self._zero3 if f_feedforward is None else f_feedforward
+        impedance_torque(self._jacp, self._jacr, data.qpos, data.qvel, data.qfrc_bias,
+                         data.site_xpos[sid], data.site_xmat[sid], p_target, r_target,
+                         self._k, self._d, self._q0, self._kn, self._dn, self._lim, ff,
+                         self._tau)
+        tau = self._tau
         return tau
