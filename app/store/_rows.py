@@ -1,0 +1,84 @@
+"""Small helpers shared by the store's tables: clocks, names, id look-ups, blob reads."""
+
+from __future__ import annotations
+
+import sqlite3
+import time
+import unicodedata
+
+import numpy as np
+
+from app.store._codec import decode_array
+from app.store.errors import InvalidRecord, NotFound
+
+MAX_NAME = 100
+
+
+def now() -> float:
+    """Wall-clock time as Unix seconds [s]."""
+    return time.time()
+
+
+def check_name(value: object, what: str) -> str:
+    """A display name: a non-empty string of at most :data:`MAX_NAME` printable characters."""
+    if not isinstance(value, str):
+        raise InvalidRecord(f"{what} must be a string, got {type(value).__name__}")
+    name = value.strip()
+    if not name or len(name) > MAX_NAME:
+        raise InvalidRecord(f"{what} must have 1 to {MAX_NAME} characters, got {len(name)}")
+    if any(unicodedata.category(c).startswith("C") for c in name):
+        raise InvalidRecord(f"{what} must not contain control characters: {value!r}")
+    return name
+
+
+def check_kind(value: object, what: str, allowed: tuple[str, ...]) -> str:
+    if value not in allowed:
+        raise InvalidRecord(f"{what} must be one of {list(allowed)}, got {value!r}")
+    return str(value)
+
+
+def require(conn: sqlite3.Connection, table: str, kind: str, row_id: object) -> sqlite3.Row:
+    """The row ``row_id`` of ``table``, or :class:`NotFound` naming ``kind`` and the id."""
+    if isinstance(row_id, bool) or not isinstance(row_id, int):
+        raise NotFound(kind, row_id)
+    row = conn.execute(f"SELECT * FROM {table} WHERE id = ?", (row_id,)).fetchone()
+    if row is None:
+        raise NotFound(kind, row_id)
+    return row
+
+
+def read_blobs(
+    conn: sqlite3.Connection, table: str, key: str, row_id: int
+) -> dict[str, np.ndarray]:
+    """Every ``(name, data)`` blob of ``table`` whose ``key`` column is ``row_id``, decoded."""
+    rows = conn.execute(
+        f"SELECT name, data FROM {table} WHERE {key} = ? ORDER BY rowid", (row_id,)
+    ).fetchall()
+    return {name: decode_array(name, data) for name, data in rows}
+
+
+def write_blobs(
+    conn: sqlite3.Connection, table: str, key: str, row_id: int, blobs: list[tuple[str, bytes]]
+) -> None:
+    conn.executemany(
+        f"INSERT INTO {table} ({key}, name, data) VALUES (?, ?, ?)",
+        [(row_id, name, data) for name, data in blobs],
+    )
+
+
+def select(
+    conn: sqlite3.Connection, table: str, session_id: int | None, **equal: object
+) -> list[sqlite3.Row]:
+    """Rows of ``table``, oldest first, of one session (if given) with columns equal to
+    the given values (``None`` values are no filter)."""
+    where, args = [], []
+    if session_id is not None:
+        require(conn, "sessions", "session", session_id)
+        where.append("session_id = ?")
+        args.append(session_id)
+    for column, value in equal.items():
+        if value is not None:
+            where.append(f"{column} = ?")
+            args.append(value)
+    clause = f" WHERE {' AND '.join(where)}" if where else ""
+    return conn.execute(f"SELECT * FROM {table}{clause} ORDER BY id", args).fetchall()
