@@ -1,0 +1,94 @@
+"""Parameters of :func:`learning.learn`, with the paper's values as defaults."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from typing import Any, Literal
+
+from learning.errors import InvalidConfig
+
+__all__ = ["LearnConfig"]
+
+
+def _whole(name: str, value: Any, low: int, *, optional: bool = False) -> None:
+    if optional and value is None:
+        return
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        allowed = f"a whole number >= {low}" + (" or None" if optional else "")
+        raise InvalidConfig(f"{name} must be {allowed}, got {value!r}")
+
+
+def _positive(name: str, value: Any) -> None:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | float)
+        or not (math.isfinite(value) and value > 0)
+    ):
+        raise InvalidConfig(f"{name} must be a positive finite number, got {value!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class LearnConfig:
+    """How to learn a reference from demonstrations.
+
+    Attributes:
+        clusters: K-means clusters = phases of SMMD-DTW (paper: 10).
+        components: Gaussian components of the GMM (paper: 12).
+        reference: index of the reference demonstration, None for the medoid
+            (smallest summed DTW distance to the others).
+        band: Sakoe-Chiba half-width per DTW [samples], None for none.
+        control_rate: rate of the output reference trajectory [Hz].
+        seed: random state of K-means and the GMM initialisation.
+        reg_covar: GMM covariance regularisation, in standardised units
+            (each of t, x, y, z, Fx, Fy, Fz has variance 1).
+        time_weight: weight of the standardised time-fraction feature in
+            K-means; 2 makes clusters follow the task's progress (there is one
+            time feature against six position/force channels).
+        method: "smmd" (phase-wise DTW) or "whole" (whole-sequence DTW).
+        gmm_max_samples: the GMM is fitted on at most this many aligned
+            samples (a uniform stride over time), None for all.
+        max_iter: EM iteration limit.
+        workers: DTW threads, None for the CPU count.
+    """
+
+    clusters: int = 10
+    components: int = 12
+    reference: int | None = None
+    band: int | None = None
+    control_rate: float = 1000.0
+    seed: int = 0
+    reg_covar: float = 1e-4
+    time_weight: float = 2.0
+    method: Literal["smmd", "whole"] = "smmd"
+    gmm_max_samples: int | None = 40_000
+    max_iter: int = 200
+    workers: int | None = None
+
+    def __post_init__(self) -> None:
+        _whole("clusters", self.clusters, 1)
+        _whole("components", self.components, 1)
+        _whole("reference", self.reference, 0, optional=True)
+        _whole("band", self.band, 0, optional=True)
+        _positive("control_rate", self.control_rate)
+        _whole("seed", self.seed, 0)
+        _positive("reg_covar", self.reg_covar)
+        if isinstance(self.time_weight, bool) or not isinstance(self.time_weight, int | float):
+            raise InvalidConfig(f"time_weight must be a number >= 0, got {self.time_weight!r}")
+        if not (math.isfinite(self.time_weight) and self.time_weight >= 0):
+            raise InvalidConfig(f"time_weight must be a finite number >= 0, got {self.time_weight}")
+        if self.method not in ("smmd", "whole"):
+            raise InvalidConfig(f"method must be 'smmd' or 'whole', got {self.method!r}")
+        _whole("gmm_max_samples", self.gmm_max_samples, 1, optional=True)
+        _whole("max_iter", self.max_iter, 1)
+        _whole("workers", self.workers, 1, optional=True)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-serialisable values."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> LearnConfig:
+        """Inverse of :meth:`to_dict`; unknown keys are ignored."""
+        known = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in values.items() if k in known})

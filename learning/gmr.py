@@ -1,0 +1,159 @@
+r"""Gaussian mixture model of the aligned data and Gaussian mixture regression.
+
+The joint samples are ``[t, x, y, z, Fx, Fy, Fz]`` (time [s], position [m],
+force [N]). :func:`fit_gmm` standardises each column (so EM and
+``reg_covar`` see comparable scales), fits scikit-learn's
+``GaussianMixture`` (full covariances, seeded k-means initialisation) and
+returns the parameters converted back to SI units.
+
+:func:`condition` is GMR: with input block :math:`I` (time) and output block
+:math:`O`, component :math:`k` gives
+
+.. math::
+
+    h_k(t) = \frac{\pi_k \mathcal{N}(t; \mu_{k,I}, \Sigma_{k,II})}
+                  {\sum_l \pi_l \mathcal{N}(t; \mu_{l,I}, \Sigma_{l,II})}, \quad
+    \hat\mu_k(t) = \mu_{k,O} + \Sigma_{k,OI}\Sigma_{k,II}^{-1}(t - \mu_{k,I}),
+
+    \mu(t) = \sum_k h_k \hat\mu_k, \quad
+    \Sigma(t) = \sum_k h_k \left(\Sigma_{k,OO} - \Sigma_{k,OI}\Sigma_{k,II}^{-1}
+                \Sigma_{k,IO} + (\hat\mu_k - \mu)(\hat\mu_k - \mu)^\top\right),
+
+vectorised over all query times (einsum; responsibilities via logsumexp).
+It is the same distribution as ``gmr.GMM.condition(...).to_mvn()``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.special import logsumexp
+from sklearn.mixture import GaussianMixture as _SkGMM
+from threadpoolctl import threadpool_limits
+
+from learning.errors import InvalidConfig, NotEnoughSamples
+
+__all__ = ["GaussianMixture", "condition", "fit_gmm"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class GaussianMixture:
+    """Mixture parameters in the units of the data (SI).
+
+    Attributes:
+        weights: (K,) mixing weights, sum 1.
+        means: (K, D) component means.
+        covariances: (K, D, D) full covariances.
+    """
+
+    weights: FloatArray
+    means: FloatArray
+    covariances: FloatArray
+
+    @property
+    def components(self) -> int:
+        """Number of components K."""
+        return int(self.weights.shape[0])
+
+
+def fit_gmm(
+    X: ArrayLike,
+    *,
+    components: int = 12,
+    reg_covar: float = 1e-4,
+    seed: int = 0,
+    max_iter: int = 200,
+) -> GaussianMixture:
+    """Fit a full-covariance GMM with EM.
+
+    Args:
+        X: (N, D) samples, any units per column.
+        components: number of Gaussians K (the paper uses 12).
+        reg_covar: added to the diagonal of every covariance, in units of the
+            standardised data (variance 1 per column).
+        seed: random state of the k-means initialisation.
+        max_iter: EM iteration limit.
+
+    Raises:
+        NotEnoughSamples: fewer samples than components.
+        InvalidConfig: non-positive ``components`` or ``reg_covar``.
+    """
+    X = np.asarray(X, dtype=np.float64)
+    if isinstance(components, bool) or int(components) != components or components < 1:
+        raise InvalidConfig(f"components must be a whole number >= 1, got {components!r}")
+    if not (reg_covar > 0 and np.isfinite(reg_covar)):
+        raise InvalidConfig(f"reg_covar must be a positive finite number, got {reg_covar!r}")
+    if X.ndim != 2 or X.shape[0] < components:
+        raise NotEnoughSamples(
+            f"a {components}-component GMM needs at least {components} samples, "
+            f"got {X.shape[0] if X.ndim == 2 else 0}; use fewer components"
+        )
+    centre = X.mean(axis=0)
+    scale = X.std(axis=0)
+    scale[scale <= 0] = 1.0
+    gm = _SkGMM(
+        n_components=components,
+        covariance_type="full",
+        reg_covar=reg_covar,
+        max_iter=max_iter,
+        init_params="kmeans",
+        random_state=seed,
+    )
+    # EM does many tiny 7x7 BLAS calls: threaded OpenBLAS only adds
+    # synchronisation (measured 5-10x slower on 2 cores), so use one thread.
+    with threadpool_limits(limits=1, user_api="blas"):
+        gm.fit((X - centre) / scale)
+    means = gm.means_ * scale + centre
+    covs = gm.covariances_ * scale[None, :, None] * scale[None, None, :]
+    covs = 0.5 * (covs + np.transpose(covs, (0, 2, 1)))
+    return GaussianMixture(
+        weights=np.asarray(gm.weights_, np.float64), means=means, covariances=covs
+    )
+
+
+def condition(
+    gmm: GaussianMixture,
+    x: ArrayLike,
+    *,
+    inputs: int = 1,
+    covariance: bool = True,
+) -> tuple[FloatArray, FloatArray | None]:
+    """GMR: distribution of the outputs given the first ``inputs`` dimensions.
+
+    Args:
+        gmm: mixture over (D,) vectors whose first ``inputs`` entries are inputs.
+        x: (q,) or (q, inputs) query inputs (e.g. times [s]).
+        inputs: number of leading input dimensions.
+        covariance: also return the conditional covariances.
+
+    Returns:
+        mean: (q, D - inputs) conditional means.
+        cov: (q, D - inputs, D - inputs) conditional covariances, or None.
+    """
+    xq = np.asarray(x, dtype=np.float64).reshape(-1, inputs)
+    mu_i = gmm.means[:, :inputs]  # (K, I)
+    mu_o = gmm.means[:, inputs:]  # (K, O)
+    s_ii = gmm.covariances[:, :inputs, :inputs]
+    s_oi = gmm.covariances[:, inputs:, :inputs]
+    s_oo = gmm.covariances[:, inputs:, inputs:]
+    s_ii_inv = np.linalg.inv(s_ii)
+    _, logdet = np.linalg.slogdet(s_ii)
+    A = np.einsum("koi,kij->koj", s_oi, s_ii_inv)  # (K, O, I) regression coefficients
+    diff = xq[:, None, :] - mu_i[None]  # (q, K, I)
+    maha = np.einsum("qki,kij,qkj->qk", diff, s_ii_inv, diff)
+    with np.errstate(divide="ignore"):
+        log_w = np.log(gmm.weights)
+    logp = log_w[None] - 0.5 * (maha + logdet[None] + inputs * np.log(2.0 * np.pi))
+    h = np.exp(logp - logsumexp(logp, axis=1, keepdims=True))  # (q, K)
+    mk = mu_o[None] + np.einsum("koi,qki->qko", A, diff)  # (q, K, O)
+    mean = np.einsum("qk,qko->qo", h, mk)
+    if not covariance:
+        return mean, None
+    s_cond = s_oo - np.einsum("koi,kpi->kop", A, s_oi)  # (K, O, O)
+    dev = mk - mean[:, None, :]
+    cov = np.einsum("qk,kop->qop", h, s_cond) + np.einsum("qk,qko,qkp->qop", h, dev, dev)
+    return mean, cov

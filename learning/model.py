@@ -1,0 +1,252 @@
+"""The learned model: reference trajectory, expected force, GMM and report.
+
+:class:`LearnedModel` round-trips through plain arrays plus a JSON-able
+metadata dict (:meth:`LearnedModel.to_arrays`, :meth:`LearnedModel.metadata`,
+:meth:`LearnedModel.from_arrays`), which ``app`` writes as one ``.npz``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from learning.config import LearnConfig
+from learning.errors import InvalidConfig, InvalidModel
+from learning.gmr import GaussianMixture, condition
+
+__all__ = ["FORMAT", "LearnedModel", "Prediction"]
+
+FloatArray = NDArray[np.float64]
+
+#: Format tag written into the metadata.
+FORMAT = "lfd-studio-model/1"
+
+#: Array fields with their per-row shape ("*" is any length).
+_ARRAYS: dict[str, tuple[Any, ...]] = {
+    "t": (),
+    "position": (3,),
+    "position_cov": (3, 3),
+    "force": (3,),
+    "force_cov": (3, 3),
+    "gmm_weights": (),
+    "gmm_means": (7,),
+    "gmm_covariances": (7, 7),
+    "aligned_t": (),
+    "aligned_position": ("*", 3),
+    "aligned_force": ("*", 3),
+    "phase_bounds": ("*",),
+    "phase_times": ("*",),
+    "norm_centre": (),
+    "norm_scale": (),
+}
+_OPTIONAL = {"orientation": (4,), "torque": (3,)}
+#: Arrays with one row per reference sample (length of ``t``).
+_PER_SAMPLE = ("t", "position", "position_cov", "force", "force_cov", *_OPTIONAL)
+
+
+class Prediction(NamedTuple):
+    """GMR conditioned on query times (q,) [s].
+
+    Attributes:
+        position: (q, 3) mean position [m].
+        position_cov: (q, 3, 3) its covariance [m²].
+        force: (q, 3) expected force [N].
+        force_cov: (q, 3, 3) its covariance [N²].
+    """
+
+    position: FloatArray
+    position_cov: FloatArray
+    force: FloatArray
+    force_cov: FloatArray
+
+
+def predict_gmm(gmm: GaussianMixture, t: ArrayLike, chunk: int = 4096) -> Prediction:
+    """:class:`Prediction` at times ``t`` (q,) [s] from a 7-D (t, x, y, z, F) GMM."""
+    tq = np.asarray(t, dtype=np.float64).reshape(-1)
+    if not np.all(np.isfinite(tq)):
+        raise InvalidConfig("query times must be finite numbers [s]")
+    means, covs = [], []
+    for s in range(0, max(tq.shape[0], 1), chunk):
+        m, c = condition(gmm, tq[s : s + chunk])
+        assert c is not None
+        means.append(m)
+        covs.append(c)
+    mean = np.vstack(means)
+    cov = np.concatenate(covs)
+    return Prediction(mean[:, :3], cov[:, :3, :3], mean[:, 3:], cov[:, 3:, 3:])
+
+
+def _checked_arrays(arrays: dict[str, Any]) -> dict[str, NDArray[Any]]:
+    """The model's arrays by name, shapes and finiteness checked (raises InvalidModel)."""
+    missing = [k for k in _ARRAYS if k not in arrays]
+    if missing:
+        raise InvalidModel(f"model is missing arrays {missing}; it needs {list(_ARRAYS)}")
+    a = {k: np.asarray(arrays[k]) for k in (*_ARRAYS, *_OPTIONAL) if k in arrays}
+    m = a["t"].shape[0]
+    for k, tail in {**_ARRAYS, **_OPTIONAL}.items():
+        if k not in a:
+            continue
+        shape = a[k].shape
+        ok = len(shape) == 1 + len(tail) and all(
+            w in ("*", s) for w, s in zip(tail, shape[1:], strict=True)
+        )
+        if k in _PER_SAMPLE:
+            ok = ok and shape[0] == m
+        if not ok:
+            want = ", ".join(["n", *(str(w) for w in tail)])
+            raise InvalidModel(f"model array {k} has shape {shape}, expected ({want})")
+        if a[k].dtype.kind not in "fiu":
+            raise InvalidModel(f"model array {k} has dtype {a[k].dtype}, expected numbers")
+        if not np.all(np.isfinite(a[k])):
+            raise InvalidModel(f"model array {k} contains NaN or inf")
+    return a
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class LearnedModel:
+    """Reference trajectory and expected force learned from D demonstrations.
+
+    Attributes:
+        t: (m,) times of the reference at the control rate [s], from 0.
+        position: (m, 3) reference TCP position, base frame [m].
+        position_cov: (m, 3, 3) GMR covariance of the position [m²].
+        force: (m, 3) expected contact force, base frame [N].
+        force_cov: (m, 3, 3) GMR covariance of the force [N²].
+        orientation: (m, 4) mean TCP orientation (wxyz, unit), or None when
+            the demonstrations carry none.
+        torque: (m, 3) mean contact torque [N m], or None.
+        gmm: the mixture over ``[t, x, y, z, Fx, Fy, Fz]`` in SI units.
+        config: the :class:`LearnConfig` used.
+        reference: index of the reference demonstration.
+        aligned_t: (n_ref,) the reference demonstration's times, from 0 [s].
+        aligned_position: (D, n_ref, 3) every demonstration warped onto
+            ``aligned_t`` [m] (for display).
+        aligned_force: (D, n_ref, 3) likewise [N].
+        phase_bounds: (D, K+1) phase start sample indices in each raw
+            demonstration (last entry: its length).
+        phase_times: (D, K+1) the same boundaries as times from each
+            demonstration's start [s] (last entry: its duration).
+        norm_centre, norm_scale: (6,) channel normalisation used for DTW and
+            K-means ([m]*3, [N]*3).
+        quality: the quality report (JSON-serialisable).
+        timings: seconds per stage ("segmentation", "dtw", "gmm", "gmr").
+    """
+
+    t: FloatArray
+    position: FloatArray
+    position_cov: FloatArray
+    force: FloatArray
+    force_cov: FloatArray
+    gmm: GaussianMixture
+    config: LearnConfig
+    reference: int
+    aligned_t: FloatArray
+    aligned_position: FloatArray
+    aligned_force: FloatArray
+    phase_bounds: NDArray[np.int64]
+    phase_times: FloatArray
+    norm_centre: FloatArray
+    norm_scale: FloatArray
+    quality: dict[str, Any] = field(default_factory=dict)
+    timings: dict[str, float] = field(default_factory=dict)
+    orientation: FloatArray | None = None
+    torque: FloatArray | None = None
+
+    @property
+    def duration(self) -> float:
+        """Duration of the reference [s]."""
+        return float(self.t[-1] - self.t[0])
+
+    @property
+    def demos(self) -> int:
+        """Number of demonstrations D."""
+        return int(self.aligned_position.shape[0])
+
+    def predict(self, t: ArrayLike) -> Prediction:
+        """GMR at arbitrary times ``t`` (q,) [s]: means and 3x3 covariances."""
+        return predict_gmm(self.gmm, t)
+
+    def to_arrays(self) -> dict[str, NDArray[Any]]:
+        """All arrays by name (see :meth:`from_arrays`)."""
+        out: dict[str, NDArray[Any]] = {
+            "t": self.t,
+            "position": self.position,
+            "position_cov": self.position_cov,
+            "force": self.force,
+            "force_cov": self.force_cov,
+            "gmm_weights": self.gmm.weights,
+            "gmm_means": self.gmm.means,
+            "gmm_covariances": self.gmm.covariances,
+            "aligned_t": self.aligned_t,
+            "aligned_position": self.aligned_position,
+            "aligned_force": self.aligned_force,
+            "phase_bounds": self.phase_bounds,
+            "phase_times": self.phase_times,
+            "norm_centre": self.norm_centre,
+            "norm_scale": self.norm_scale,
+        }
+        if self.orientation is not None:
+            out["orientation"] = self.orientation
+        if self.torque is not None:
+            out["torque"] = self.torque
+        return out
+
+    def metadata(self) -> dict[str, Any]:
+        """JSON-serialisable metadata: format, config, reference, report, timings."""
+        return {
+            "format": FORMAT,
+            "config": self.config.to_dict(),
+            "reference": int(self.reference),
+            "quality": self.quality,
+            "timings": dict(self.timings),
+            "samples": int(self.t.shape[0]),
+            "duration_s": self.duration,
+            "demos": self.demos,
+        }
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, Any], metadata: dict[str, Any]) -> LearnedModel:
+        """Rebuild a model from :meth:`to_arrays` and :meth:`metadata` output.
+
+        Raises:
+            InvalidModel: a missing or misshapen array, or bad metadata.
+        """
+        if metadata.get("format") != FORMAT:
+            raise InvalidModel(
+                f"metadata format is {metadata.get('format')!r}, expected {FORMAT!r}"
+            )
+        a = _checked_arrays(arrays)
+        try:
+            config = LearnConfig.from_dict(dict(metadata.get("config", {})))
+            reference = int(metadata["reference"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InvalidModel(f"model metadata is incomplete: {exc}") from exc
+        f64 = {k: v.astype(np.float64) for k, v in a.items() if k != "phase_bounds"}
+        return cls(
+            t=f64["t"],
+            position=f64["position"],
+            position_cov=f64["position_cov"],
+            force=f64["force"],
+            force_cov=f64["force_cov"],
+            gmm=GaussianMixture(
+                weights=f64["gmm_weights"],
+                means=f64["gmm_means"],
+                covariances=f64["gmm_covariances"],
+            ),
+            config=config,
+            reference=reference,
+            aligned_t=f64["aligned_t"],
+            aligned_position=f64["aligned_position"],
+            aligned_force=f64["aligned_force"],
+            phase_bounds=a["phase_bounds"].astype(np.int64),
+            phase_times=f64["phase_times"],
+            norm_centre=f64["norm_centre"],
+            norm_scale=f64["norm_scale"],
+            quality=dict(metadata.get("quality", {})),
+            timings={k: float(v) for k, v in dict(metadata.get("timings", {})).items()},
+            orientation=f64.get("orientation"),
+            torque=f64.get("torque"),
+        )
