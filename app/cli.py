@@ -34,8 +34,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--host", default="127.0.0.1")
     p.add_argument("--port", type=int, default=8000)
     p.add_argument("--viser-port", type=int, default=8080)
-    p.add_argument("--data", default=None, help="store folder (default ./studio-data or LFD_STUDIO_DATA)")
-    p.add_argument("--lite", action="store_true", help="light rendering: no shadows, no environment map")
+    p.add_argument(
+        "--data", default=None, help="store folder (default ./studio-data or LFD_STUDIO_DATA)"
+    )
+    p.add_argument(
+        "--lite", action="store_true", help="light rendering: no shadows, no environment map"
+    )
     p.add_argument("--token", default=None, help="bearer token (or LFD_STUDIO_TOKEN)")
     p.set_defaults(handler="app.commands.serve")
 
@@ -64,7 +68,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--amplitude-mm", type=float, default=None)
     p.add_argument("--shift-mm", type=float, default=None)
     p.add_argument("--no-admittance", action="store_true")
-    p.add_argument("--force-unsafe", action="store_true", help="execute even if the dry run refuses")
+    p.add_argument(
+        "--force-unsafe", action="store_true", help="execute even if the dry run refuses"
+    )
     _add_json(p)
     p.set_defaults(handler="app.commands.execute")
 

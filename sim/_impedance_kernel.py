@@ -13,10 +13,23 @@ from numba import njit
 
 @njit(cache=True, nogil=True, fastmath=False)
 def impedance_torque(
-    jacp: np.ndarray, jacr: np.ndarray, q: np.ndarray, qd: np.ndarray, bias: np.ndarray,
-    x: np.ndarray, xmat: np.ndarray, p_target: np.ndarray, r_target: np.ndarray,
-    k: np.ndarray, d: np.ndarray, q0: np.ndarray, kn: float, dn: float, lim: np.ndarray,
-    f_ff: np.ndarray, tau: np.ndarray,
+    jacp: np.ndarray,
+    jacr: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    bias: np.ndarray,
+    x: np.ndarray,
+    xmat: np.ndarray,
+    p_target: np.ndarray,
+    r_target: np.ndarray,
+    k: np.ndarray,
+    d: np.ndarray,
+    q0: np.ndarray,
+    kn: float,
+    dn: float,
+    lim: np.ndarray,
+    f_ff: np.ndarray,
+    tau: np.ndarray,
 ) -> None:
     """Write the 7 arm torques into ``tau``; see :class:`sim.impedance.ImpedanceController`.
 

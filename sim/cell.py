@@ -7,11 +7,13 @@ Cartesian impedance controller and the fixture's slide actuator first.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
+from sim._admittance_kernel import contact_force
 from sim.disturbance import Disturbance
 from sim.errors import InvalidParameter
 from sim.impedance import ImpedanceController, ImpedanceGains
@@ -39,18 +41,26 @@ class CellConfig:
         timestep: physics step and control period [s] (1 ms = 1 kHz control).
         gains: impedance gains used at reset.
         home_height: TCP height above the jack's mouth at reset [m].
+        ft_cutoff_hz: the wrist sensor's first-order low-pass cutoff [Hz] (a real
+            F/T sensor's anti-aliasing filter; it removes the contact solver's
+            millisecond chatter before anyone samples the force), None for raw.
     """
 
     geometry: CellGeometry = field(default_factory=CellGeometry)
     timestep: float = 0.001
     gains: ImpedanceGains = field(default_factory=ImpedanceGains)
     home_height: float = 0.06
+    ft_cutoff_hz: float | None = 50.0
 
     def __post_init__(self) -> None:
         if not 1e-4 <= self.timestep <= 0.002:
             raise InvalidParameter(f"timestep must be within [0.1, 2] ms, got {self.timestep}")
         if not 0.0 <= self.home_height <= 0.3:
             raise InvalidParameter(f"home_height must be within [0, 0.3] m, got {self.home_height}")
+        if self.ft_cutoff_hz is not None and not 1.0 <= self.ft_cutoff_hz <= 1000.0:
+            raise InvalidParameter(
+                f"ft_cutoff_hz must be within [1, 1000] Hz or None, got {self.ft_cutoff_hz}"
+            )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -124,7 +134,7 @@ class Cell:
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._tcp = m.site("tcp").id
-        self._ft = m.site("ft_site").id
+        self._ftsite = m.site("ft_site").id
         self._plug = m.body("plug").id
         self._latch_q = m.jnt_qposadr[m.joint("latch").id]
         self._fix_q = m.jnt_qposadr[m.joint("fixture_slide").id]
@@ -139,6 +149,12 @@ class Cell:
         self.q_home = solve_ik(m, "tcp", self.home_position, R_DOWN, _Q_SEED)
         self.controller = ImpedanceController(m, "tcp", self.q_home, self.config.gains)
         self._vtcp = np.zeros(6)
+        fc = self.config.ft_cutoff_hz
+        dt = self.config.timestep
+        self._ft_alpha = 1.0 if fc is None else 1.0 - float(np.exp(-2.0 * np.pi * fc * dt))
+        self._ft_raw = m.sensor_adr[m.sensor("ft_force").id]
+        assert self._ts_adr == self._ft_raw + 3, "force and torque sensors must be adjacent"
+        self._ft = np.zeros(6)  # filtered sensor reading, site frame
         self.reset()
 
     # -- commands -----------------------------------------------------------
@@ -164,6 +180,7 @@ class Cell:
         # then recompute so that sensors see the arm held, not falling.
         self.data.ctrl[:7] = self.controller.compute(self.data, self._target, self._r_target)
         mujoco.mj_forward(self.model, self.data)
+        self._ft[:] = self.data.sensordata[self._ft_raw : self._ft_raw + 6]
         return self.state()
 
     def set_target(self, position: object) -> None:
@@ -172,8 +189,22 @@ class Cell:
         lo, hi = self.WORKSPACE
         if np.any(p < lo) or np.any(p > hi):
             raise InvalidParameter(
-                f"target {p.round(4).tolist()} is outside the workspace {lo.tolist()}..{hi.tolist()} m")
-        self._target = p
+                f"target {p.round(4).tolist()} is outside the workspace "
+                f"{lo.tolist()}..{hi.tolist()} m"
+            )
+        self._target[:] = p
+
+    def target_buffer(self) -> np.ndarray:
+        """The live (3,) target array, for outer loops that write it in place each
+        step (validated by their own limits); prefer :meth:`set_target` elsewhere."""
+        return self._target
+
+    def feedforward_buffer(self) -> np.ndarray:
+        """The live (3,) feedforward force array [N] (created on first use), written
+        in place by outer loops; :meth:`set_force_feedforward` (None) removes it."""
+        if self._f_ff is None:
+            self._f_ff = np.zeros(3)
+        return self._f_ff
 
     def set_force_feedforward(self, force: object | None) -> None:
         """Extra force (3,) [N] the TCP applies, or None (used by admittance execution)."""
@@ -188,9 +219,18 @@ class Cell:
         if not isinstance(disturbance, Disturbance):
             raise InvalidParameter("set_disturbance takes a sim.Disturbance")
         self._disturbance = Disturbance(
-            kind=disturbance.kind, amplitude=disturbance.amplitude,
-            frequency=disturbance.frequency, shift=disturbance.shift,
-            onset=self.data.time + disturbance.onset)
+            kind=disturbance.kind,
+            amplitude=disturbance.amplitude,
+            frequency=disturbance.frequency,
+            shift=disturbance.shift,
+            shift_time=disturbance.shift_time,
+            onset=self.data.time + disturbance.onset,
+        )
+
+    @property
+    def tcp_site(self) -> int:
+        """Index of the TCP site (the plug's tip) in the model."""
+        return int(self._tcp)
 
     @property
     def target(self) -> np.ndarray:
@@ -209,22 +249,34 @@ class Cell:
         self.advance(n)
         return self.state()
 
-    def advance(self, n: int = 1) -> None:
-        """Like :meth:`step` without building a snapshot (for hot loops)."""
+    def advance(self, n: int = 1, before_step: Callable[[], None] | None = None) -> None:
+        """Like :meth:`step` without building a snapshot (for hot loops).
+
+        ``before_step`` is called before each physics step, after the previous
+        step's sensors are current: an outer loop (admittance) can update the
+        target in place (:meth:`target_buffer`) at the full rate.
+        """
         m, d = self.model, self.data
         ctrl = d.ctrl
         ctrl_fn = self.controller.compute
         dist = self._disturbance
         fq, fv, fu = self._fix_q, self._fix_v, self._fix_u
+        ft, sd, adr, alpha = self._ft, d.sensordata, self._ft_raw, self._ft_alpha
         for _ in range(n):
+            if before_step is not None:
+                before_step()
             ctrl[:7] = ctrl_fn(d, self._target, self._r_target, self._f_ff)
             if dist.kind != "none" or d.qpos[fq] != 0.0 or d.qvel[fv] != 0.0:
                 y, v, a = dist.offset(d.time)
-                ctrl[fu] = (_FIXTURE_KP * (y - d.qpos[fq]) + _FIXTURE_KV * (v - d.qvel[fv])
-                            + self._fix_mass * a)
+                ctrl[fu] = (
+                    _FIXTURE_KP * (y - d.qpos[fq])
+                    + _FIXTURE_KV * (v - d.qvel[fv])
+                    + self._fix_mass * a
+                )
             else:
                 ctrl[fu] = 0.0
             mujoco.mj_step(m, d)
+            ft += alpha * (sd[adr : adr + 6] - ft)
 
     # -- reading ------------------------------------------------------------
 
@@ -232,17 +284,25 @@ class Cell:
         """Force (3,) [N] and torque (3,) [N m] the environment exerts on the plug, base frame.
 
         MuJoCo's force/torque sensors give what the flange exerts on the plug
-        subtree, in the site frame; rotating to the base frame, negating and
-        removing the subtree's weight (and its moment) leaves the contact wrench.
+        subtree, in the site frame (low-pass filtered, see ``ft_cutoff_hz``);
+        rotating to the base frame, negating and removing the subtree's weight
+        (and its moment) leaves the contact wrench.
         """
         d = self.data
-        r = d.site_xmat[self._ft].reshape(3, 3)
-        f_site = d.sensordata[self._fs_adr:self._fs_adr + 3]
-        t_site = d.sensordata[self._ts_adr:self._ts_adr + 3]
-        force = -(r @ f_site) - self._plug_weight
-        lever = d.subtree_com[self._plug] - d.site_xpos[self._ft]
-        torque = -(r @ t_site) - np.cross(lever, self._plug_weight)
+        r = d.site_xmat[self._ftsite].reshape(3, 3)
+        force = np.empty(3)
+        contact_force(self._ft, d.site_xmat[self._ftsite], self._plug_weight, force)
+        lx, ly, lz = d.subtree_com[self._plug] - d.site_xpos[self._ftsite]
+        wx, wy, wz = self._plug_weight
+        moment = np.array([ly * wz - lz * wy, lz * wx - lx * wz, lx * wy - ly * wx])
+        torque = -(r @ self._ft[3:]) - moment
         return force, torque
+
+    def force_sources(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Live views for compiled outer loops: the filtered site-frame sensor
+        reading (6,), the site rotation (9,) and the plug's weight (3,), as used by
+        :func:`sim._admittance_kernel.contact_force`."""
+        return self._ft, self.data.site_xmat[self._ftsite], self._plug_weight
 
     def mouth_position(self) -> np.ndarray:
         """Current position of the jack's mouth centre (moves with the fixture) [m]."""

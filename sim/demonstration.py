@@ -84,7 +84,8 @@ class Demonstration:
                 n = arr.shape[0]
             elif arr.shape[0] != n:
                 raise InvalidDemonstration(
-                    f"{name} has {arr.shape[0]} samples but t has {n}; all arrays need the same length"
+                    f"{name} has {arr.shape[0]} samples but t has {n}; "
+                    "all arrays need the same length"
                 )
             if not np.all(np.isfinite(arr)):
                 raise InvalidDemonstration(f"{name} contains NaN or inf samples")

@@ -59,12 +59,20 @@ class ImpedanceGains:
         """Validated (6,) stiffness and (6,) damping vectors."""
         k = _vec3("stiffness", self.stiffness, *STIFFNESS_RANGE)
         kr = _vec3("rot_stiffness", self.rot_stiffness, *ROT_STIFFNESS_RANGE)
-        d = (2.0 * np.sqrt(k * 2.5) if self.damping is None
-             else _vec3("damping", self.damping, *DAMPING_RANGE))
-        dr = (2.0 * np.sqrt(kr * 0.05) if self.rot_damping is None
-              else _vec3("rot_damping", self.rot_damping, *DAMPING_RANGE))
-        for name, v in (("nullspace_stiffness", self.nullspace_stiffness),
-                        ("nullspace_damping", self.nullspace_damping)):
+        d = (
+            2.0 * np.sqrt(k * 2.5)
+            if self.damping is None
+            else _vec3("damping", self.damping, *DAMPING_RANGE)
+        )
+        dr = (
+            2.0 * np.sqrt(kr * 0.05)
+            if self.rot_damping is None
+            else _vec3("rot_damping", self.rot_damping, *DAMPING_RANGE)
+        )
+        for name, v in (
+            ("nullspace_stiffness", self.nullspace_stiffness),
+            ("nullspace_damping", self.nullspace_damping),
+        ):
             if not (np.isfinite(v) and 0.0 <= v <= 100.0):
                 raise InvalidParameter(f"{name} must be within [0, 100], got {v}")
         return np.concatenate([k, kr]), np.concatenate([d, dr])
@@ -77,8 +85,13 @@ class ImpedanceController:
     motors' limits) from the current ``data`` and the target pose.
     """
 
-    def __init__(self, model: mujoco.MjModel, site: str, q_posture: np.ndarray,
-                 gains: ImpedanceGains | None = None) -> None:
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        site: str,
+        q_posture: np.ndarray,
+        gains: ImpedanceGains | None = None,
+    ) -> None:
         self._model = model
         self._site = model.site(site).id
         self._jacp = np.zeros((3, model.nv))
@@ -101,8 +114,13 @@ class ImpedanceController:
         """(6,) current stiffness [N/m, N m/rad]."""
         return self._k
 
-    def compute(self, data: mujoco.MjData, p_target: np.ndarray, r_target: np.ndarray,
-                f_feedforward: np.ndarray | None = None) -> np.ndarray:
+    def compute(
+        self,
+        data: mujoco.MjData,
+        p_target: np.ndarray,
+        r_target: np.ndarray,
+        f_feedforward: np.ndarray | None = None,
+    ) -> np.ndarray:
         """Arm torques (7,) [N m] for the target position (3,) [m] and rotation (3, 3).
 
         ``f_feedforward`` (3,) [N] is an extra force the TCP applies to the
@@ -111,9 +129,24 @@ class ImpedanceController:
         sid = self._site
         mujoco.mj_jacSite(self._model, data, self._jacp, self._jacr, sid)
         ff = self._zero3 if f_feedforward is None else f_feedforward
-        impedance_torque(self._jacp, self._jacr, data.qpos, data.qvel, data.qfrc_bias,
-                         data.site_xpos[sid], data.site_xmat[sid], p_target, r_target,
-                         self._k, self._d, self._q0, self._kn, self._dn, self._lim, ff,
-                         self._tau)
+        impedance_torque(
+            self._jacp,
+            self._jacr,
+            data.qpos,
+            data.qvel,
+            data.qfrc_bias,
+            data.site_xpos[sid],
+            data.site_xmat[sid],
+            p_target,
+            r_target,
+            self._k,
+            self._d,
+            self._q0,
+            self._kn,
+            self._dn,
+            self._lim,
+            ff,
+            self._tau,
+        )
         tau = self._tau
         return tau

@@ -55,10 +55,12 @@ def solve_ik(
     for _ in range(iterations):
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
-        e = np.concatenate([
-            position - data.site_xpos[sid],
-            orientation_error(data.site_xmat[sid].reshape(3, 3), rotation),
-        ])
+        e = np.concatenate(
+            [
+                position - data.site_xpos[sid],
+                orientation_error(data.site_xmat[sid].reshape(3, 3), rotation),
+            ]
+        )
         err = float(np.linalg.norm(e))
         if err < tol:
             break

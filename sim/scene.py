@@ -70,9 +70,11 @@ class CellGeometry:
     @property
     def latch_depth(self) -> float:
         """Depth at which the tab's free end passes below the lip (the click) [m]."""
-        return self.tab_hinge_height + self.tab_length * math.cos(
-            math.radians(self.tab_rest_deg)
-        ) + self.lip
+        return (
+            self.tab_hinge_height
+            + self.tab_length * math.cos(math.radians(self.tab_rest_deg))
+            + self.lip
+        )
 
 
 def franka_assets_dir() -> Path:
@@ -99,10 +101,16 @@ def _load_panda() -> mujoco.MjSpec:
     return spec
 
 
-def _box(body: mujoco.MjsBody, name: str, half: tuple[float, float, float],
-         pos: tuple[float, float, float], rgba: tuple[float, ...], bits: int,
-         geom_geo: CellGeometry, quat: tuple[float, float, float, float] | None = None,
-         ) -> mujoco.MjsGeom:
+def _box(
+    body: mujoco.MjsBody,
+    name: str,
+    half: tuple[float, float, float],
+    pos: tuple[float, float, float],
+    rgba: tuple[float, ...],
+    bits: int,
+    geom_geo: CellGeometry,
+    quat: tuple[float, float, float, float] | None = None,
+) -> mujoco.MjsGeom:
     g = body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=list(half), pos=list(pos))
     if quat is not None:
         g.quat = list(quat)
@@ -149,30 +157,60 @@ def _add_plug(link7: mujoco.MjsBody, g: CellGeometry) -> None:
     sensor = link7.add_body(name="plug", pos=[0, 0, 0.107 + adapter], quat=[1, 0, 0, 0])
     sensor.add_site(name="ft_site", size=[0.004, 0, 0])
     # The sensor-adapter cylinder (visual) and the plug's cable boot (visual).
-    vis = sensor.add_geom(name="ft_adapter", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                          size=[0.03, 0.035, 0], pos=[0, 0, -0.035])
+    vis = sensor.add_geom(
+        name="ft_adapter",
+        type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+        size=[0.03, 0.035, 0],
+        pos=[0, 0, -0.035],
+    )
     vis.rgba = [0.25, 0.25, 0.28, 1]
     vis.contype = vis.conaffinity = 0
     vis.mass = 0.0
-    boot = sensor.add_geom(name="plug_boot", type=mujoco.mjtGeom.mjGEOM_BOX,
-                           size=[0.005, 0.0035, 0.004], pos=[0, 0, 0.004])
+    boot = sensor.add_geom(
+        name="plug_boot",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[0.005, 0.0035, 0.004],
+        pos=[0, 0, 0.004],
+    )
     boot.rgba = [0.2, 0.45, 0.8, 1]
     boot.contype = boot.conaffinity = 0
     boot.mass = 0.0
     hx, hy, hz = g.plug_width / 2, g.plug_height / 2, g.plug_length / 2
     tip = 0.008 + g.plug_length
-    body = _box(sensor, "plug_body", (hx, hy, hz), (0, 0, tip - hz), (0.85, 0.9, 0.95, 0.85),
-                _PLUG_BITS | _TABLE_BITS, g)
+    body = _box(
+        sensor,
+        "plug_body",
+        (hx, hy, hz),
+        (0, 0, tip - hz),
+        (0.85, 0.9, 0.95, 0.85),
+        _PLUG_BITS | _TABLE_BITS,
+        g,
+    )
     body.mass = g.plug_mass
     sensor.add_site(name="tcp", pos=[0, 0, tip], size=[0.002, 0, 0])
     # Latch tab: hinged near the tip on the +Y face; its free end (towards the
     # flange) springs outward by tab_rest_deg.
     tab = sensor.add_body(name="latch_tab", pos=[0, hy, tip - g.tab_hinge_height])
-    tab.add_joint(name="latch", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[1, 0, 0],
-                  range=[0.0, math.radians(g.tab_max_deg)], stiffness=[g.tab_stiffness, 0.0, 0.0],
-                  springref=math.radians(g.tab_rest_deg), damping=[4e-4, 0.0, 0.0], armature=1e-5, limited=True)
-    t = _box(tab, "latch_tab", (g.tab_width / 2, g.tab_thickness / 2, g.tab_length / 2),
-             (0, -g.tab_thickness / 2, -g.tab_length / 2), (0.85, 0.9, 0.95, 0.95), _PLUG_BITS, g)
+    tab.add_joint(
+        name="latch",
+        type=mujoco.mjtJoint.mjJNT_HINGE,
+        axis=[1, 0, 0],
+        range=[0.0, math.radians(g.tab_max_deg)],
+        stiffness=[g.tab_stiffness, 0.0, 0.0],
+        springref=math.radians(g.tab_rest_deg),
+        damping=[4e-4, 0.0, 0.0],
+        armature=1e-5,
+        limited=True,
+    )
+    t = _box(
+        tab,
+        "latch_tab",
+        (g.tab_width / 2, g.tab_thickness / 2, g.tab_length / 2),
+        (0, -g.tab_thickness / 2, -g.tab_length / 2),
+        (0.85, 0.9, 0.95, 0.95),
+        _PLUG_BITS,
+        g,
+    )
     t.mass = 0.0005
 
 
@@ -180,11 +218,24 @@ def _add_fixture(world: mujoco.MjsBody, g: CellGeometry) -> None:
     """Fixture on a Y slide; the jack's housing (walls, lip, recess, chamfer) on top."""
     x0, y0 = g.jack_xy
     fixture = world.add_body(name="fixture", pos=[x0, y0, 0])
-    fixture.add_joint(name="fixture_slide", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0],
-                      range=[-g.fixture_travel, g.fixture_travel], limited=True, damping=[1.0, 0.0, 0.0])
+    fixture.add_joint(
+        name="fixture_slide",
+        type=mujoco.mjtJoint.mjJNT_SLIDE,
+        axis=[0, 1, 0],
+        range=[-g.fixture_travel, g.fixture_travel],
+        limited=True,
+        damping=[1.0, 0.0, 0.0],
+    )
     floor_z = g.mouth_height - g.depth
-    base = _box(fixture, "fixture_base", (0.04, 0.04, floor_z / 2), (0, 0, floor_z / 2),
-                (0.55, 0.57, 0.6, 1), _JACK_BITS, g)
+    base = _box(
+        fixture,
+        "fixture_base",
+        (0.04, 0.04, floor_z / 2),
+        (0, 0, floor_z / 2),
+        (0.55, 0.57, 0.6, 1),
+        _JACK_BITS,
+        g,
+    )
     base.mass = g.fixture_mass
     # The jack's floor (the base's top face) is the plastic end stop: softer,
     # so that reaching full depth at speed gives a bounded impact force.
@@ -196,21 +247,49 @@ def _add_fixture(world: mujoco.MjsBody, g: CellGeometry) -> None:
     zc = mz - d / 2
     # Side walls along X (full depth) and the -Y wall.
     for sx in (-1, 1):
-        _box(fixture, f"jack_wall_x{sx:+d}", (w / 2, oy + w, d / 2), (sx * (ox + w / 2), 0, zc),
-             black, _JACK_BITS, g)
+        _box(
+            fixture,
+            f"jack_wall_x{sx:+d}",
+            (w / 2, oy + w, d / 2),
+            (sx * (ox + w / 2), 0, zc),
+            black,
+            _JACK_BITS,
+            g,
+        )
     _box(fixture, "jack_wall_y-", (ox, w / 2, d / 2), (0, -(oy + w / 2), zc), black, _JACK_BITS, g)
     # +Y wall: solid beside the tab's slot; in the slot a lip at the mouth and
     # a recess behind it where the tab snaps out.
     slot = g.tab_width / 2 + 0.0005
     side = (ox - slot) / 2
     for sx in (-1, 1):
-        _box(fixture, f"jack_wall_y+{sx:+d}", (side, w / 2, d / 2),
-             (sx * (slot + side), oy + w / 2, zc), black, _JACK_BITS, g)
-    _box(fixture, "jack_lip", (slot, w / 2, g.lip / 2), (0, oy + w / 2, mz - g.lip / 2),
-         black, _JACK_BITS, g)
+        _box(
+            fixture,
+            f"jack_wall_y+{sx:+d}",
+            (side, w / 2, d / 2),
+            (sx * (slot + side), oy + w / 2, zc),
+            black,
+            _JACK_BITS,
+            g,
+        )
+    _box(
+        fixture,
+        "jack_lip",
+        (slot, w / 2, g.lip / 2),
+        (0, oy + w / 2, mz - g.lip / 2),
+        black,
+        _JACK_BITS,
+        g,
+    )
     deep = d - g.lip
-    _box(fixture, "jack_recess", (slot, w / 2, deep / 2),
-         (0, oy + g.recess + w / 2, mz - g.lip - deep / 2), black, _JACK_BITS, g)
+    _box(
+        fixture,
+        "jack_recess",
+        (slot, w / 2, deep / 2),
+        (0, oy + g.recess + w / 2, mz - g.lip - deep / 2),
+        black,
+        _JACK_BITS,
+        g,
+    )
     # Chamfer: four 45 degree strips around the mouth whose inner faces run
     # from the opening's edge at the mouth up and out by `chamfer`.
     c, t = g.chamfer, 0.0005
@@ -220,20 +299,50 @@ def _add_fixture(world: mujoco.MjsBody, g: CellGeometry) -> None:
     q_half = math.sin(math.pi / 8), math.cos(math.pi / 8)
     for sx in (-1, 1):
         quat = (q_half[1], 0.0, -sx * q_half[0], 0.0)  # rotate about Y
-        _box(fixture, f"jack_chamfer_x{sx:+d}", (s, oy + c, t),
-             (sx * (ox + off), 0, zc_ch), black, _JACK_BITS, g, quat)
+        _box(
+            fixture,
+            f"jack_chamfer_x{sx:+d}",
+            (s, oy + c, t),
+            (sx * (ox + off), 0, zc_ch),
+            black,
+            _JACK_BITS,
+            g,
+            quat,
+        )
     for sy in (-1, 1):
         quat = (q_half[1], sy * q_half[0], 0.0, 0.0)  # rotate about X
-        _box(fixture, f"jack_chamfer_y{sy:+d}", (ox + c, s, t),
-             (0, sy * (oy + off), zc_ch), black, _JACK_BITS, g, quat)
+        _box(
+            fixture,
+            f"jack_chamfer_y{sy:+d}",
+            (ox + c, s, t),
+            (0, sy * (oy + off), zc_ch),
+            black,
+            _JACK_BITS,
+            g,
+            quat,
+        )
     # Top plate around the chamfer (the flat face a misaligned plug lands on).
     ring = 0.012
     for sx in (-1, 1):
-        _box(fixture, f"jack_top_x{sx:+d}", (ring / 2, oy + c + ring, 0.002),
-             (sx * (ox + c + ring / 2), 0, mz + c - 0.002), black, _JACK_BITS, g)
+        _box(
+            fixture,
+            f"jack_top_x{sx:+d}",
+            (ring / 2, oy + c + ring, 0.002),
+            (sx * (ox + c + ring / 2), 0, mz + c - 0.002),
+            black,
+            _JACK_BITS,
+            g,
+        )
     for sy in (-1, 1):
-        _box(fixture, f"jack_top_y{sy:+d}", (ox + c, ring / 2, 0.002),
-             (0, sy * (oy + c + ring / 2), mz + c - 0.002), black, _JACK_BITS, g)
+        _box(
+            fixture,
+            f"jack_top_y{sy:+d}",
+            (ox + c, ring / 2, 0.002),
+            (0, sy * (oy + c + ring / 2), mz + c - 0.002),
+            black,
+            _JACK_BITS,
+            g,
+        )
     fixture.add_site(name="jack_mouth", pos=[0, 0, mz], size=[0.001, 0, 0])
     spec = fixture
     del spec
@@ -252,17 +361,31 @@ def build_spec(geometry: CellGeometry | None = None, timestep: float = 0.001) ->
     link7 = _tune_arm(spec)
     _add_plug(link7, g)
     world = spec.worldbody
-    table = _box(world, "table", (0.6, 0.6, 0.02), (0.3, 0, -0.02), (0.45, 0.36, 0.28, 1),
-                 _TABLE_BITS, g)
+    table = _box(
+        world, "table", (0.6, 0.6, 0.02), (0.3, 0, -0.02), (0.45, 0.36, 0.28, 1), _TABLE_BITS, g
+    )
     table.contype = _TABLE_BITS
     _add_fixture(world, g)
-    spec.add_actuator(name="fixture_slide", target="fixture_slide",
-                      trntype=mujoco.mjtTrn.mjTRN_JOINT, ctrlrange=[-400, 400], ctrllimited=True,
-                      gainprm=[1.0] + [0.0] * 9)
-    spec.add_sensor(name="ft_force", type=mujoco.mjtSensor.mjSENS_FORCE,
-                    objtype=mujoco.mjtObj.mjOBJ_SITE, objname="ft_site")
-    spec.add_sensor(name="ft_torque", type=mujoco.mjtSensor.mjSENS_TORQUE,
-                    objtype=mujoco.mjtObj.mjOBJ_SITE, objname="ft_site")
+    spec.add_actuator(
+        name="fixture_slide",
+        target="fixture_slide",
+        trntype=mujoco.mjtTrn.mjTRN_JOINT,
+        ctrlrange=[-400, 400],
+        ctrllimited=True,
+        gainprm=[1.0] + [0.0] * 9,
+    )
+    spec.add_sensor(
+        name="ft_force",
+        type=mujoco.mjtSensor.mjSENS_FORCE,
+        objtype=mujoco.mjtObj.mjOBJ_SITE,
+        objname="ft_site",
+    )
+    spec.add_sensor(
+        name="ft_torque",
+        type=mujoco.mjtSensor.mjSENS_TORQUE,
+        objtype=mujoco.mjtObj.mjOBJ_SITE,
+        objname="ft_site",
+    )
     light = world.add_light(name="key", pos=[0.8, -0.6, 1.6], dir=[-0.5, 0.4, -1])
     light.diffuse = [0.7, 0.7, 0.7]
     return spec

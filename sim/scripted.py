@@ -67,7 +67,12 @@ def straight_insertion(
         latch_seen |= s.latch
     force = np.array(fs)
     return InsertionTrace(
-        t=np.array(ts), depth=np.array(ds), force=force, latch_angle=np.array(angles),
-        success=s.success, final_depth=s.depth,
-        peak_force=float(np.linalg.norm(force, axis=1).max()), latch_seen=latch_seen,
+        t=np.array(ts),
+        depth=np.array(ds),
+        force=force,
+        latch_angle=np.array(angles),
+        success=s.success,
+        final_depth=s.depth,
+        peak_force=float(np.linalg.norm(force, axis=1).max()),
+        latch_seen=latch_seen,
     )

@@ -111,10 +111,16 @@ def test_step_shift_moves_the_jack(cell: Cell) -> None:
         (lambda c: c.set_target([5.0, 0.0, 0.1]), "workspace"),
         (lambda c: c.set_disturbance(Disturbance(kind="earthquake")), "allowed"),  # type: ignore[arg-type]
         (lambda c: c.set_gains(ImpedanceGains(stiffness=(-1.0, 800, 800))), r"\[0.0, 5000.0\]"),
-        (lambda c: c.set_disturbance(Disturbance(kind="vibration", amplitude=0.02, frequency=1)),
-         r"\(0, 5\] mm"),
-        (lambda c: c.set_disturbance(Disturbance(kind="vibration", amplitude=0.001, frequency=50)),
-         r"\(0, 5\] Hz"),
+        (
+            lambda c: c.set_disturbance(Disturbance(kind="vibration", amplitude=0.02, frequency=1)),
+            r"\(0, 5\] mm",
+        ),
+        (
+            lambda c: c.set_disturbance(
+                Disturbance(kind="vibration", amplitude=0.001, frequency=50)
+            ),
+            r"\(0, 5\] Hz",
+        ),
         (lambda c: c.set_disturbance(Disturbance(kind="shift", shift=0.5)), "mm"),
     ],
 )

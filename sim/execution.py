@@ -1,0 +1,399 @@
+"""Executing a reference in the cell: admittance (or impedance only), evaluation, safety.
+
+A run has these phases: *approach* (to the reference's first point, if the
+TCP is elsewhere), *follow* (one reference row per 1 kHz control step),
+*dwell* (hold the last row until the latch engages, up to ``dwell`` s) and,
+after a safety stop, *hold* (freeze where the TCP is, fade the feedforward
+out) and *back off* (retreat along +z at a gentle speed while the force stays
+below ``backoff_force``). Everything is recorded at ``record_rate``.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from sim._admittance_kernel import contact_force
+from sim.admittance import Admittance, AdmittanceConfig
+from sim.cell import Cell, CellState
+from sim.disturbance import Disturbance
+from sim.errors import InvalidParameter
+from sim.evaluation import CLASS_NAMES, Assessment, EvaluationConfig, ForceStateEvaluator
+from sim.reference import Reference
+from sim.run_record import RunRecord, RunRecorder
+
+Outcome = Literal["success", "failed", "stopped"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class ExecutionConfig:
+    """How a run executes (the paper's defaults: admittance on, R_c = 1).
+
+    Attributes:
+        admittance: admittance law parameters (eqs. 3 and 4).
+        evaluation: force-state evaluation and safety limits.
+        use_admittance: False runs the same reference with impedance only (baseline).
+        adapt: let the classification adapt R_c per axis.
+        record_rate: run record rate [Hz].
+        approach_time: time to move to the reference's start [s].
+        dwell: longest hold at the reference's end waiting for the latch [s].
+        onset: "engaged" starts the disturbance once the plug is 1 mm in; "start"
+            starts it with the run.
+        hold_time: hold after a stop before backing off [s].
+        backoff_speed: [m/s]; backoff_distance: [m]; backoff_force: pause above it [N].
+    """
+
+    admittance: AdmittanceConfig = field(default_factory=AdmittanceConfig)
+    evaluation: EvaluationConfig = field(default_factory=EvaluationConfig)
+    use_admittance: bool = True
+    adapt: bool = True
+    record_rate: float = 100.0
+    approach_time: float = 1.0
+    dwell: float = 2.0
+    onset: Literal["engaged", "start"] = "engaged"
+    hold_time: float = 0.3
+    backoff_speed: float = 0.005
+    backoff_distance: float = 0.008
+    backoff_force: float = 6.0
+
+    def __post_init__(self) -> None:
+        if self.onset not in ("engaged", "start"):
+            raise InvalidParameter(f"onset must be 'engaged' or 'start', got {self.onset!r}")
+        for name, lo, hi in (
+            ("record_rate", 10.0, 1000.0),
+            ("approach_time", 0.0, 10.0),
+            ("dwell", 0.0, 30.0),
+            ("hold_time", 0.0, 5.0),
+            ("backoff_speed", 1e-4, 0.05),
+            ("backoff_distance", 0.0, 0.05),
+            ("backoff_force", 0.5, 100.0),
+        ):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and lo <= v <= hi):
+                raise InvalidParameter(f"{name} must be within [{lo:g}, {hi:g}], got {v}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ExecutionResult:
+    """Outcome and record of a run."""
+
+    outcome: Outcome
+    record: RunRecord
+    summary: dict[str, object]
+
+
+class _Stop(Exception):
+    def __init__(self, reason: str) -> None:
+        self.reason = reason
+
+
+class Executor:
+    """Runs references in one cell. One run at a time per cell; not thread-safe."""
+
+    def __init__(
+        self, cell: Cell, reference: Reference, config: ExecutionConfig | None = None
+    ) -> None:
+        self.cell = cell
+        self.config = config or ExecutionConfig()
+        self.dt = cell.config.timestep
+        self.ref = reference.resampled(self.dt)
+
+    def start(self, disturbance: Disturbance | None = None) -> RunSession:
+        """Reset the cell and begin a run; advance it with :meth:`RunSession.tick`."""
+        return RunSession(self, disturbance or Disturbance())
+
+    def run(
+        self,
+        disturbance: Disturbance | None = None,
+        *,
+        progress: Callable[[float], None] | None = None,
+        stop_event: threading.Event | None = None,
+    ) -> ExecutionResult:
+        """Execute the reference to the end, as fast as the CPU allows.
+
+        ``progress(fraction)`` is called every 0.1 s of sim time; setting
+        ``stop_event`` ends the run early with a safe stop ("stopped by the user").
+        """
+        session = self.start(disturbance)
+        n = 0
+        while not session.tick():
+            if stop_event is not None and stop_event.is_set():
+                session.request_stop("stopped by the user")
+            n += 1
+            if progress is not None and n % 10 == 0:
+                progress(session.progress)
+        if progress is not None:
+            progress(1.0)
+        return session.result()
+
+
+class RunSession:
+    """One run, advanced one evaluation tick (10 ms of sim time) per :meth:`tick`.
+
+    Phases: "follow" (approach, reference, dwell), then after a stop "hold" and
+    "backoff", then "done". The live server calls :meth:`tick` from its
+    simulation thread at wall-clock pace; :meth:`Executor.run` calls it in a loop.
+    """
+
+    def __init__(self, executor: Executor, disturbance: Disturbance) -> None:
+        self.ex = executor
+        cfg, cell = executor.config, executor.cell
+        self.cfg, self.cell, self.dist = cfg, cell, disturbance
+        self.dt = executor.dt
+        cell.reset()
+        self.adm = Admittance(cfg.admittance, self.dt)
+        self.evaluator = ForceStateEvaluator(cfg.evaluation, self.dt)
+        self.ticks = max(1, round(cfg.evaluation.period / self.dt))
+        self.rec = RunRecorder(rate=cfg.record_rate, dt=self.dt)
+        self._sigma = executor.ref.force_sigma
+        self.rows, self.fexp, self.sigma, self.ref_end = self._plan(cell.state().tcp_position)
+        self.force = np.zeros(3)
+        self.cmd, self.ff = cell.target_buffer(), cell.feedforward_buffer()
+        self.k = np.zeros(1, dtype=np.int64)
+        self.state: dict[str, float | None] = {"onset": None, "engaged": None, "stop": None}
+        self.phase = "follow"
+        self.outcome: Outcome = "failed"
+        self.assessment: Assessment | None = None
+        self._stop_reason: str | None = None
+        self._control = self._make_control()
+        if disturbance.kind != "none" and cfg.onset == "start":
+            cell.set_disturbance(disturbance)
+            self.state["onset"] = 0.0
+            self.rec.event(0.0, "disturbance", f"{disturbance.kind} started")
+
+    @property
+    def done(self) -> bool:
+        return self.phase == "done"
+
+    @property
+    def progress(self) -> float:
+        if self.done:
+            return 1.0
+        return min(0.99, float(self.k[0]) / self.rows.shape[0])
+
+    def request_stop(self, reason: str = "stopped by the user") -> None:
+        """Ask for a safe stop at the next tick (hold, then back off)."""
+        if self.phase == "follow":
+            self._stop_reason = reason
+
+    def _plan(self, start: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """Per-step rows for approach, reference and dwell: positions (N, 3) [m],
+        expected forces (N, 3) [N], force sigmas (N, 3) [N], index of the reference's end."""
+        cfg, ref = self.cfg, self.ex.ref
+        n_app = 0
+        if np.linalg.norm(ref.position[0] - start) > 1e-3:
+            n_app = round(cfg.approach_time / self.dt)
+        a = np.arange(1, n_app + 1) / max(n_app, 1)
+        s = (a * a * (3 - 2 * a))[:, None]
+        n_dwell = round(cfg.dwell / self.dt)
+        pos = np.concatenate(
+            [
+                start + s * (ref.position[0] - start),
+                ref.position,
+                np.repeat(ref.position[-1:], n_dwell, axis=0),
+            ]
+        )
+        fexp = np.concatenate(
+            [np.zeros((n_app, 3)), ref.force, np.repeat(ref.force[-1:], n_dwell, axis=0)]
+        )
+        sig = np.concatenate(
+            [
+                np.repeat(self._sigma[:1], n_app, axis=0),
+                self._sigma,
+                np.repeat(self._sigma[-1:], n_dwell, axis=0),
+            ]
+        )
+        return pos, fexp, sig, n_app + ref.t.shape[0] - 1
+
+    def _make_control(self) -> Callable[[], None]:
+        rows, fexp, n_total = self.rows, self.fexp, self.rows.shape[0]
+        force, cmd, ff, k = self.force, self.cmd, self.ff, self.k
+        ft, xmat, weight = self.cell.force_sources()
+        tcp = self.cell.data.site_xpos[self.cell.tcp_site]
+        adm, push = self.adm, self.evaluator.push
+        use_adm = self.cfg.use_admittance
+
+        def control() -> None:
+            i = min(int(k[0]), n_total - 1)
+            contact_force(ft, xmat, weight, force)
+            if use_adm:
+                adm.step(force, tcp, rows[i], fexp[i], cmd, ff)
+            else:
+                cmd[:] = rows[i]
+                np.negative(fexp[i], out=ff)
+            push(force)
+            k[0] += 1
+
+        return control
+
+    def tick(self) -> bool:
+        """Advance 10 ms of sim time; True once the run is over."""
+        if self.phase == "follow":
+            self._tick_follow()
+        elif self.phase == "hold":
+            self._tick_hold()
+        elif self.phase == "backoff":
+            self._tick_backoff()
+        return self.done
+
+    def _tick_follow(self) -> None:
+        n_total = self.rows.shape[0]
+        self.cell.advance(min(self.ticks, n_total - int(self.k[0])), self._control)
+        i = int(self.k[0]) - 1
+        s = self.cell.state()
+        try:
+            self._evaluate(s, self.rows[i], self.fexp[i], self.sigma[i])
+            if self._stop_reason is not None:
+                raise _Stop(self._stop_reason)
+        except _Stop as stop:
+            self._begin_stop(stop.reason)
+            return
+        if i >= self.ref_end and s.success:
+            self.outcome = "success"
+            self.rec.event(s.time, "success", "full depth with the latch engaged")
+            self.phase = "done"
+        elif self.k[0] >= n_total:
+            self.rec.event(s.time, "failed", "the reference ended without the latch engaged")
+            self.phase = "done"
+
+    def _evaluate(
+        self, s: CellState, x_ref: np.ndarray, f_exp: np.ndarray, sigma: np.ndarray
+    ) -> None:
+        cfg, ev, state, rec = self.cfg, self.cfg.evaluation, self.state, self.rec
+        a = self.evaluator.assess(s.time, f_exp, sigma, s.tcp_position - x_ref)
+        self.assessment = a
+        if cfg.use_admittance and cfg.adapt:
+            goal = np.where(
+                a.axis_class == 2,
+                cfg.admittance.rc_vibration,
+                np.where(a.axis_class == 1, cfg.admittance.rc_translation, cfg.admittance.rc),
+            )
+            self.adm.set_rc_goal(goal)
+            self.adm.relax_rc(ev.period)
+        if state["engaged"] is None and s.depth >= 0.001:
+            state["engaged"] = s.time
+            if self.dist.kind != "none" and state["onset"] is None:
+                self.cell.set_disturbance(self.dist)
+                state["onset"] = s.time
+                rec.event(s.time, "disturbance", f"{self.dist.kind} started (plug engaged)")
+        rec.sample(s, x_ref, f_exp, a, self.adm.rc, self.cmd)
+        if rec.last_class != a.classification:
+            rec.event(s.time, "classification", a.classification)
+            rec.last_class = a.classification
+        fmag = float(np.linalg.norm(s.force))
+        if fmag > ev.force_limit:
+            raise _Stop(f"force {fmag:.1f} N above the limit {ev.force_limit:g} N")
+        if a.classification == "vibration":
+            amp = float(a.amplitude.max())
+            if amp > ev.amplitude_limit + ev.amplitude_margin:
+                ax = "xyz"[int(np.argmax(a.amplitude))]
+                raise _Stop(
+                    f"vibration amplitude {amp * 1e3:.2f} mm along {ax} above the limit "
+                    f"{ev.amplitude_limit * 1e3:g} mm"
+                )
+
+    # -- safe stop: hold, then back off ------------------------------------
+
+    def _begin_stop(self, reason: str) -> None:
+        t0 = self.cell.data.time
+        self.outcome = "stopped"
+        self.state["stop"] = t0
+        self.rec.event(t0, "stop", reason)
+        self._hold = self.cell.state().tcp_position.copy()
+        self._ff0 = self.ff.copy()
+        self._n_hold = max(1, round(self.cfg.hold_time / self.dt))
+        self._k_hold = 0
+        self._lift = 0.0
+        self._k_back = 0
+        self.phase = "hold"
+
+    def _tick_hold(self) -> None:
+        cell, cmd, ff = self.cell, self.cmd, self.ff
+        for _ in range(self.ticks):
+            self._k_hold += 1
+            cmd[:] = self._hold
+            ff[:] = self._ff0 * max(0.0, 1.0 - self._k_hold / self._n_hold)
+            cell.advance(1)
+        self.rec.sample_plain(cell.state(), self._hold, np.zeros(3), self.adm.rc, cmd)
+        if self._k_hold >= self._n_hold:
+            ff[:] = 0.0
+            self.rec.event(cell.data.time, "hold", "holding, feedforward released")
+            self.phase = "backoff"
+
+    def _tick_backoff(self) -> None:
+        cfg, cell, cmd = self.cfg, self.cell, self.cmd
+        s = cell.state()
+        paused = np.linalg.norm(s.force) > cfg.backoff_force
+        self.rec.sample_plain(s, self._hold + [0, 0, self._lift], np.zeros(3), self.adm.rc, cmd)
+        for _ in range(self.ticks):
+            if not paused:
+                self._lift = min(cfg.backoff_distance, self._lift + cfg.backoff_speed * self.dt)
+            cmd[:] = self._hold + [0.0, 0.0, self._lift]
+            cell.advance(1)
+        self._k_back += self.ticks
+        limit = round(3.0 * cfg.backoff_distance / cfg.backoff_speed / self.dt)
+        if self._lift >= cfg.backoff_distance or self._k_back >= limit:
+            self.rec.event(cell.data.time, "backed_off", f"retreated {self._lift * 1e3:.1f} mm")
+            self.phase = "done"
+
+    # -- results ------------------------------------------------------------
+
+    def live(self) -> dict[str, object]:
+        """The run's current evaluation for displays: S, H, class, R_c, estimates."""
+        a = self.assessment
+        return {
+            "phase": self.phase,
+            "progress": self.progress,
+            "time": float(self.cell.data.time),
+            "state": a.state.tolist() if a else [0, 0, 0],
+            "changes": a.changes.tolist() if a else [0, 0, 0],
+            "classification": a.classification if a else "none",
+            "rc": self.adm.rc.tolist(),
+            "amplitude_m": a.amplitude.tolist() if a else [0.0, 0.0, 0.0],
+            "frequency_hz": a.frequency.tolist() if a else [0.0, 0.0, 0.0],
+        }
+
+    def result(self) -> ExecutionResult:
+        if not self.done:
+            raise RuntimeError("the run is not finished; call tick() until it returns True")
+        record = self.rec.finish()
+        return ExecutionResult(outcome=self.outcome, record=record, summary=self._summary(record))
+
+    def _summary(self, rec: RunRecord) -> dict[str, object]:
+        outcome, state, dist = self.outcome, self.state, self.dist
+        f = rec.force
+        engaged = state["engaged"]
+        sel = rec.t >= (engaged if engaged is not None else rec.t[-1])
+        fin = f[sel] if np.any(sel) else f[-1:]
+        cls = rec.classification[sel] if np.any(sel) else rec.classification[-1:]
+        worst = int(cls.max()) if cls.size else 0
+        return {
+            "outcome": outcome,
+            "success": outcome == "success",
+            "stopped": outcome == "stopped",
+            "controller": "admittance" if self.cfg.use_admittance else "impedance",
+            "disturbance": {
+                "kind": dist.kind,
+                "amplitude_m": dist.amplitude,
+                "frequency_hz": dist.frequency,
+                "shift_m": dist.shift,
+            },
+            "onset_s": state["onset"],
+            "engaged_s": engaged,
+            "stop_s": state["stop"],
+            "peak_force_n": float(np.linalg.norm(f, axis=1).max()),
+            "avg_force_n": fin.mean(axis=0).tolist(),
+            "avg_abs_force_n": np.abs(fin).mean(axis=0).tolist(),
+            "classification": CLASS_NAMES[worst],
+            "amplitude_estimate_m": float(rec.amplitude.max()) if rec.amplitude.size else 0.0,
+            "frequency_estimate_hz": float(rec.frequency.max()) if rec.frequency.size else 0.0,
+            "final_depth_m": float(rec.depth[-1]),
+            "latch": bool(rec.latch[-1] > 0.5),
+            "duration_s": float(rec.t[-1] - rec.t[0]),
+            "events": rec.events,
+        }
