@@ -8,11 +8,13 @@ Hz...) the samples are exactly uniform, otherwise each lies within half a
 physics step of the ideal time and its ``t`` is the true simulation time, so
 the mean rate is exact either way.
 
-The hot path copies raw MuJoCo quantities (site poses, the F/T sensor, joint
-positions) into a preallocated row; turning them into the
+The hot path copies raw quantities (site poses, the cell's low-pass filtered
+F/T reading from :meth:`Cell.force_sources`, joint positions) into a
+preallocated row with a compiled kernel; turning them into the
 :class:`~sim.demonstration.Demonstration` fields (compensated base-frame
 wrench, quaternion, depth, latch) is vectorised and done per chunk, with the
-same formulas as :meth:`Cell.wrench` and :meth:`Cell.insertion`.
+same formulas as :meth:`Cell.wrench` and :meth:`Cell.insertion` (the tests
+check the recorded last sample against :meth:`Cell.state`).
 
 Streaming: ``on_chunk(arrays)`` receives every ``chunk_seconds`` the newly
 recorded samples as a dict of the :data:`~sim.demonstration.ARRAY_FIELDS`
@@ -42,7 +44,7 @@ if TYPE_CHECKING:
 #: Allowed recording rates [Hz] (also at most the physics rate).
 RATE_RANGE = (50.0, 1000.0)
 ChunkCallback = Callable[[dict[str, np.ndarray]], object]
-# Raw row layout: time, tcp pos (3), tcp xmat (9), F/T sensor force and torque in the
+# Raw row layout: time, tcp pos (3), tcp xmat (9), filtered F/T force and torque in the
 # sensor frame (3 + 3), sensor xmat (9), sensor pos (3), plug subtree CoM (3), target (3),
 # fixture slide position, latch angle.
 _RAW = 39
@@ -79,27 +81,6 @@ def _gather(  # noqa: PLR0917 (a compiled kernel takes positional arrays)
         row[19 + j] = xmat[ft, j]
     row[37] = qpos[fq]
     row[38] = qpos[lq]
-
-
-def _wrist_reading(cell: Cell) -> tuple[np.ndarray, int, int]:
-    """The live array holding the wrist F/T reading in the sensor frame and the offsets of
-    force (3) and torque (3) in it: what :meth:`Cell.wrench` rotates and compensates.
-
-    The cell low-pass filters the sensor into a (6,) buffer of its own; without
-    that filter (older cells) the reading is MuJoCo's ``sensordata``.
-    """
-    public = getattr(cell, "ft_buffer", None)
-    if callable(public):
-        return public(), 0, 3
-    filtered = getattr(cell, "_ft", None)  # until the cell exposes its filter's buffer
-    if isinstance(filtered, np.ndarray) and filtered.shape == (6,):
-        return filtered, 0, 3
-    m = cell.model
-    return (
-        cell.data.sensordata,
-        int(m.sensor_adr[m.sensor("ft_force").id]),
-        int(m.sensor_adr[m.sensor("ft_torque").id]),
-    )
 
 
 def check_rate(rate: object, timestep: float = 0.001) -> float:
@@ -167,14 +148,16 @@ class Recorder:
         self._dt = float(m.opt.timestep)
         self._tcp, self._ft = m.site("tcp").id, m.site("ft_site").id
         self._plug = m.body("plug").id
-        self._sens, self._fs, self._ts = _wrist_reading(cell)
+        # The cell's live low-pass filtered wrist reading (6,): force, torque in the sensor
+        # frame; what Cell.wrench rotates and compensates for the plug's weight (3,) [N].
+        self._sens, _, self._weight = cell.force_sources()
+        self._fs, self._ts = 0, 3
         self._fq = int(m.jnt_qposadr[m.joint("fixture_slide").id])
         self._lq = int(m.jnt_qposadr[m.joint("latch").id])
         self._idx = np.array(
             [self._tcp, self._ft, self._plug, self._fs, self._ts, self._fq, self._lq],
             dtype=np.int64,
         )
-        self._weight = m.body_subtreemass[self._plug] * m.opt.gravity  # (3,) [N]
         self._latch_min = _LATCH_RETURN * float(m.qpos_spring[self._lq])
         # Views into MjData (stable for the data's lifetime), read in the hot path.
         self._xpos, self._xmat = d.site_xpos, d.site_xmat
