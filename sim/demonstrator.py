@@ -11,9 +11,11 @@ hold it lifts, re-aligns and pushes again (at most ``retries`` times).
 Everything random comes from ``numpy.random.default_rng(seed)``: the tempo of
 the whole demonstration and each phase's speed, the approach path, the aim
 error, the overshoot, whether it clutches or pauses, the hand's tremor (8 to
-12 Hz, a few tenths of a mm at the TCP target, smaller after a clutch to the
-fine scale) and a slow drift. Tremor and drift live in the hand: the mapping
-scales them like any other motion. Positions are (3,) base frame [m].
+12 Hz, 0.2 to 0.4 mm amplitude at the TCP target with the coarse scale, less
+after a clutch to the fine scale; the compliant controller passes about a
+tenth of it to the TCP itself, ~0.02 mm rms) and a slow drift. Tremor and
+drift live in the hand: the mapping scales them like any other motion.
+Positions are (3,) base frame [m].
 """
 
 from __future__ import annotations

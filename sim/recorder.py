@@ -30,13 +30,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-import mujoco
 import numpy as np
 from numba import njit
 
 from sim.cell import _IN_JACK_XY, _LATCH_RETURN, Cell
 from sim.demonstration import ARRAY_FIELDS, Demonstration
 from sim.errors import InvalidParameter, RecorderError
+from sim.kinematics import mat_to_quat
 
 if TYPE_CHECKING:
     from sim.haptic import HapticMapping
@@ -211,7 +211,7 @@ class Recorder:
         self._count = self._converted = self._emitted = 0
         self._t0 = float(self._data.time)
         self._inv_dt = 1.0 / self._dt
-        self._next_k = 0
+        self._next_k = self._last_k = 0
         self._chunk_n = max(1, round(self.config.chunk_seconds * r))
         self._meta = {"source": source, "seed": seed, "meta": dict(meta or {})}
         self._quat_prev: np.ndarray | None = None
@@ -219,12 +219,21 @@ class Recorder:
         self._sample(0)
 
     def advance(self, n: int = 1) -> None:
-        """Step the cell ``n`` physics steps, sampling on schedule while recording."""
+        """Step the cell ``n`` physics steps, sampling on schedule while recording.
+
+        Raises:
+            RecorderError: the cell was reset (its clock went back) during the recording.
+        """
         if not self._recording:
             self.cell.advance(n)
             return
         cell_advance = self.cell.advance
         k = round((self._data.time - self._t0) * self._inv_dt)  # physics steps since start
+        if k < self._last_k:
+            raise RecorderError(
+                "the cell's clock went back while recording (was it reset?); stop() keeps "
+                "the samples recorded until then"
+            )
         while True:
             due = self._next_k - k
             if due > n:
@@ -284,7 +293,7 @@ class Recorder:
             self.cell.target,
             self._idx,
         )
-        self._count = i + 1
+        self._count, self._last_k = i + 1, k_now
         # Next sample: the next ideal time after now (skips any that were missed when
         # the cell was stepped behind the recorder's back).
         nxt = max(i + 1, int(k_now / self._sps) + 1)
@@ -334,9 +343,7 @@ class Recorder:
 
     def _quats(self, xmats: np.ndarray) -> np.ndarray:
         """(k, 9) row-major rotations -> (k, 4) wxyz quaternions, sign-continuous in time."""
-        q = np.empty((xmats.shape[0], 4))
-        for j in range(xmats.shape[0]):
-            mujoco.mju_mat2Quat(q[j], xmats[j])
+        q = np.array([mat_to_quat(r) for r in xmats]).reshape(-1, 4)
         prev = np.concatenate([q[:1] if self._quat_prev is None else self._quat_prev[None], q[:-1]])
         flips = np.cumprod(np.where(np.sum(q * prev, axis=1) < 0.0, -1.0, 1.0))
         q *= flips[:, None]

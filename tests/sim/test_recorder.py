@@ -158,6 +158,18 @@ def test_bad_use_gives_clear_errors_and_the_recorder_stays_usable(cell: Cell) ->
     assert demo.samples == 21 and demo.rate == 200.0
 
 
+def test_a_reset_during_recording_is_refused_and_the_samples_kept(cell: Cell) -> None:
+    cell.reset()
+    rec = Recorder(cell)
+    rec.start()
+    rec.advance(1000)
+    cell.reset()
+    with pytest.raises(RecorderError, match="reset"):
+        rec.advance(10)
+    demo = rec.stop()
+    assert demo.samples == 101 and not demo.complete
+
+
 def test_recording_does_not_change_the_physics(cell: Cell) -> None:
     finals = []
     for record in (False, True):
