@@ -11,6 +11,7 @@ import os
 import tempfile
 import zipfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -26,7 +27,11 @@ class ModelNotFound(InvalidModel):
 def model_to_bytes(model: LearnedModel) -> bytes:
     """The model as ``.npz`` bytes (no pickles)."""
     buf = io.BytesIO()
-    np.savez(buf, **model.to_arrays(), metadata=np.array(json.dumps(model.metadata())))
+    payload: dict[str, Any] = {
+        **model.to_arrays(),
+        "metadata": np.array(json.dumps(model.metadata())),
+    }
+    np.savez(buf, **payload)
     return buf.getvalue()
 
 

@@ -24,15 +24,21 @@ Direction layout: strip ``k`` (rows ``4k .. 4k+3``, union column range
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
+from numpy.typing import NDArray
+
+from learning._jit import njit
+
+F64 = NDArray[np.float64]
+I64 = NDArray[np.int64]
+U8 = NDArray[np.uint8]
 
 _R = 4  # rows per strip (number of interleaved dependency chains)
 _BLK = 512  # steps per cost block: 4 rows x 512 float64 = 16 KiB, L1-resident
 _INF = np.inf
 
 
-@nb.njit(nogil=True, cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def _cell(dg: float, up: float, lf: float, c: float) -> tuple[float, np.uint8]:
     """One DP cell: ``c + min(dg, up, lf)`` and its direction (0 dg, 1 up, 2 left)."""
     b1 = up < dg
@@ -43,8 +49,10 @@ def _cell(dg: float, up: float, lf: float, c: float) -> tuple[float, np.uint8]:
     return v, dr
 
 
-@nb.njit(nogil=True, cache=True, fastmath={"contract"})
-def _cost(a, i, bT, c0, c1, lo_i, hi_i, out):  # noqa: PLR0917
+@njit(nogil=True, cache=True, fastmath={"contract"})
+def _cost(  # noqa: PLR0917
+    a: F64, i: int, bT: F64, c0: int, c1: int, lo_i: int, hi_i: int, out: F64
+) -> None:
     """``out[t] = ||a[i] - b[c0 + t]||²`` for columns ``c0 <= c < c1``, ``+inf``
     where the column is outside the row's band ``[lo_i, hi_i)``.
 
@@ -81,8 +89,10 @@ def _cost(a, i, bT, c0, c1, lo_i, hi_i, out):  # noqa: PLR0917
                 w[t] = w[t] + (u0 * u0 + u1 * u1 + u2 * u2)
 
 
-@nb.njit(nogil=True, cache=True, fastmath={"contract"})
-def _cost4(a, i0, bT, c0, c1, lo, hi, C):  # noqa: PLR0917
+@njit(nogil=True, cache=True, fastmath={"contract"})
+def _cost4(  # noqa: PLR0917
+    a: F64, i0: int, bT: F64, c0: int, c1: int, lo: I64, hi: I64, C: F64
+) -> None:
     """``C[r, t] = ||a[i0 + r] - b[c0 + t]||²`` for the 4 rows of a strip and
     columns ``c0 <= c < c1`` (each ``b`` value is loaded once for 4 rows);
     ``+inf`` outside ``[0, m)`` and outside row ``i0 + r``'s band.
@@ -150,8 +160,8 @@ def _cost4(a, i0, bT, c0, c1, lo, hi, C):  # noqa: PLR0917
         C[r, a1 - c0 : c1 - c0] = _INF
 
 
-@nb.njit(nogil=True, cache=True)
-def strip_layout(lo, hi):
+@njit(nogil=True, cache=True)
+def strip_layout(lo: I64, hi: I64) -> I64:
     """Direction-store offsets: (n_strips + 1,) int64, last entry = total bytes."""
     n = lo.shape[0]
     ns = (n + _R - 1) // _R
@@ -163,8 +173,10 @@ def strip_layout(lo, hi):
     return offs
 
 
-@nb.njit(nogil=True, cache=True, fastmath={"contract"})
-def fill(a, bT, lo, hi, offs, dirs, store):  # noqa: PLR0917
+@njit(nogil=True, cache=True, fastmath={"contract"})
+def fill(  # noqa: PLR0917
+    a: F64, bT: F64, lo: I64, hi: I64, offs: I64, dirs: U8, store: bool
+) -> float:
     """Fill the DP; return the accumulated squared cost ``D(n-1, m-1)``.
 
     Args:
@@ -179,15 +191,15 @@ def fill(a, bT, lo, hi, offs, dirs, store):  # noqa: PLR0917
     n = a.shape[0]
     m = bT.shape[1]
     pad = _R
-    P = np.full(m + 3 * pad + 2, _INF)
-    Q = np.full(m + 3 * pad + 2, _INF)
-    P[pad] = 0.0  # D(-1, -1)
+    prev = np.full(m + 3 * pad + 2, _INF)  # prev[pad + j + 1] = D(i0 - 1, j)
+    cur = np.full(m + 3 * pad + 2, _INF)
+    prev[pad] = 0.0  # D(-1, -1)
     C = np.empty((_R, _BLK + _R))
     nfull = n // _R
     for k in range(nfull):
         i0 = k * _R
-        LO = lo[i0]
-        sw = hi[i0 + _R - 1] - LO + _R
+        col0 = lo[i0]
+        sw = hi[i0 + _R - 1] - col0 + _R
         base = offs[k] if store else 0
         D0 = dirs[base : base + sw]
         D1 = dirs[base + sw : base + 2 * sw]
@@ -204,8 +216,8 @@ def fill(a, bT, lo, hi, offs, dirs, store):  # noqa: PLR0917
         for s0 in range(0, nsteps, _BLK):
             s1 = min(nsteps, s0 + _BLK)
             L = s1 - s0
-            _cost4(a, i0, bT, LO + s0 - _R + 1, LO + s1, lo, hi, C)
-            C0 = C[0, 3 : 3 + L]  # row r at step s reads column LO + s - r
+            _cost4(a, i0, bT, col0 + s0 - _R + 1, col0 + s1, lo, hi, C)
+            C0 = C[0, 3 : 3 + L]  # row r at step s reads column col0 + s - r
             C1 = C[1, 2 : 2 + L]
             C2 = C[2, 1 : 1 + L]
             C3 = C[3, 0:L]
@@ -213,9 +225,9 @@ def fill(a, bT, lo, hi, offs, dirs, store):  # noqa: PLR0917
             E1 = D1[s0:s1]
             E2 = D2[s0:s1]
             E3 = D3[s0:s1]
-            Pd = P[pad + LO + s0 : pad + LO + s1]
-            Pu = P[pad + LO + s0 + 1 : pad + LO + s1 + 1]
-            Qo = Q[pad + LO + s0 - _R + 2 : pad + LO + s1 - _R + 2]
+            Pd = prev[pad + col0 + s0 : pad + col0 + s1]
+            Pu = prev[pad + col0 + s0 + 1 : pad + col0 + s1 + 1]
+            Qo = cur[pad + col0 + s0 - _R + 2 : pad + col0 + s1 - _R + 2]
             for t in range(L):  # 0-based loops on views: no index wraparound code
                 v, dr = _cell(q2, l2, l3, C3[t])
                 l3 = v
@@ -233,32 +245,32 @@ def fill(a, bT, lo, hi, offs, dirs, store):  # noqa: PLR0917
                 q0 = l0
                 l0 = v
                 E0[t] = dr
-        P, Q = Q, P
+        prev, cur = cur, prev
     if nfull * _R < n:  # tail rows, one at a time, same layout
         i0 = nfull * _R
-        LO = lo[i0]
-        sw = hi[n - 1] - LO + _R
+        col0 = lo[i0]
+        sw = hi[n - 1] - col0 + _R
         base = offs[nfull] if store else 0
         c = np.empty(_BLK)
         for i in range(i0, n):
             r = i - i0
             Dr = dirs[base + r * sw : base + (r + 1) * sw]
-            Q[pad + lo[i]] = _INF
+            cur[pad + lo[i]] = _INF
             left = _INF
             for j0 in range(lo[i], hi[i], _BLK):
                 j1 = min(hi[i], j0 + _BLK)
                 _cost(a, i, bT, j0, j1, lo[i], hi[i], c)
                 for j in range(j0, j1):
-                    v, dr = _cell(P[pad + j], P[pad + j + 1], left, c[j - j0])
+                    v, dr = _cell(prev[pad + j], prev[pad + j + 1], left, c[j - j0])
                     left = v
-                    Q[pad + j + 1] = v
-                    Dr[j - LO + r] = dr
-            P, Q = Q, P
-    return P[pad + m]
+                    cur[pad + j + 1] = v
+                    Dr[j - col0 + r] = dr
+            prev, cur = cur, prev
+    return float(prev[pad + m])
 
 
-@nb.njit(nogil=True, cache=True)
-def backtrack(lo, hi, offs, dirs, n, m):  # noqa: PLR0917
+@njit(nogil=True, cache=True)
+def backtrack(lo: I64, hi: I64, offs: I64, dirs: U8, n: int, m: int) -> I64:  # noqa: PLR0917
     """Optimal path from (n-1, m-1) back to (0, 0): (L, 2) int64, increasing."""
     path = np.empty((n + m - 1, 2), np.int64)
     i = n - 1
@@ -273,9 +285,9 @@ def backtrack(lo, hi, offs, dirs, n, m):  # noqa: PLR0917
         s = i // _R
         r = i - s * _R
         i0 = s * _R
-        LO = lo[i0]
-        sw = hi[min(n - 1, i0 + _R - 1)] - LO + _R
-        dr = dirs[offs[s] + r * sw + j - LO + r]
+        col0 = lo[i0]
+        sw = hi[min(n - 1, i0 + _R - 1)] - col0 + _R
+        dr = dirs[offs[s] + r * sw + j - col0 + r]
         if dr == 0:
             i -= 1
             j -= 1

@@ -28,6 +28,15 @@ def _positive(name: str, value: Any) -> None:
         raise InvalidConfig(f"{name} must be a positive finite number, got {value!r}")
 
 
+def _non_negative(name: str, value: Any) -> None:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | float)
+        or not (math.isfinite(value) and value >= 0)
+    ):
+        raise InvalidConfig(f"{name} must be a finite number >= 0, got {value!r}")
+
+
 @dataclass(frozen=True, kw_only=True)
 class LearnConfig:
     """How to learn a reference from demonstrations.
@@ -73,10 +82,7 @@ class LearnConfig:
         _positive("control_rate", self.control_rate)
         _whole("seed", self.seed, 0)
         _positive("reg_covar", self.reg_covar)
-        if isinstance(self.time_weight, bool) or not isinstance(self.time_weight, int | float):
-            raise InvalidConfig(f"time_weight must be a number >= 0, got {self.time_weight!r}")
-        if not (math.isfinite(self.time_weight) and self.time_weight >= 0):
-            raise InvalidConfig(f"time_weight must be a finite number >= 0, got {self.time_weight}")
+        _non_negative("time_weight", self.time_weight)
         if self.method not in ("smmd", "whole"):
             raise InvalidConfig(f"method must be 'smmd' or 'whole', got {self.method!r}")
         _whole("gmm_max_samples", self.gmm_max_samples, 1, optional=True)

@@ -18,6 +18,7 @@ is divided by the floor instead, so its noise is not blown up.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -179,7 +180,7 @@ class ChannelScaler:
         std = pooled.std(axis=0)
         scale = np.empty(6)
         for g, floor in enumerate(SCALE_FLOOR):
-            spread = float(np.sqrt(np.mean(std[3 * g : 3 * g + 3] ** 2)))
+            spread = math.sqrt(float(np.square(std[3 * g : 3 * g + 3]).mean()))
             scale[3 * g : 3 * g + 3] = max(spread, floor)
         return cls(centre=centre, scale=scale)
 

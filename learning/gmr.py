@@ -26,18 +26,25 @@ It is the same distribution as ``gmr.GMM.condition(...).to_mvn()``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.special import logsumexp
-from sklearn.mixture import GaussianMixture as _SkGMM
-from threadpoolctl import threadpool_limits
+from scipy.special import logsumexp  # pyright: ignore[reportMissingTypeStubs, reportUnknownVariableType]
+from sklearn.mixture import GaussianMixture as _SkGMM  # pyright: ignore[reportMissingTypeStubs]
+from threadpoolctl import threadpool_limits  # pyright: ignore[reportMissingTypeStubs]
 
 from learning.errors import InvalidConfig, NotEnoughSamples
 
 __all__ = ["GaussianMixture", "condition", "fit_gmm"]
 
 FloatArray = NDArray[np.float64]
+
+
+def _logsumexp_rows(x: FloatArray) -> FloatArray:
+    """(q, K) -> (q, 1) ``log(sum(exp(x), axis=1))``, stable."""
+    out: FloatArray = logsumexp(x, axis=1, keepdims=True)  # pyright: ignore[reportUnknownVariableType]
+    return out
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -82,20 +89,20 @@ def fit_gmm(
         NotEnoughSamples: fewer samples than components.
         InvalidConfig: non-positive ``components`` or ``reg_covar``.
     """
-    X = np.asarray(X, dtype=np.float64)
+    data = np.asarray(X, dtype=np.float64)
     if isinstance(components, bool) or int(components) != components or components < 1:
         raise InvalidConfig(f"components must be a whole number >= 1, got {components!r}")
     if not (reg_covar > 0 and np.isfinite(reg_covar)):
         raise InvalidConfig(f"reg_covar must be a positive finite number, got {reg_covar!r}")
-    if X.ndim != 2 or X.shape[0] < components:
+    if data.ndim != 2 or data.shape[0] < components:
         raise NotEnoughSamples(
             f"a {components}-component GMM needs at least {components} samples, "
-            f"got {X.shape[0] if X.ndim == 2 else 0}; use fewer components"
+            f"got {data.shape[0] if data.ndim == 2 else 0}; use fewer components"
         )
-    centre = X.mean(axis=0)
-    scale = X.std(axis=0)
+    centre = data.mean(axis=0)
+    scale = data.std(axis=0)
     scale[scale <= 0] = 1.0
-    gm = _SkGMM(
+    gm: Any = _SkGMM(
         n_components=components,
         covariance_type="full",
         reg_covar=reg_covar,
@@ -103,10 +110,10 @@ def fit_gmm(
         init_params="kmeans",
         random_state=seed,
     )
-    # EM does many tiny 7x7 BLAS calls: threaded OpenBLAS only adds
+    # EM does many tiny 7x7 BLAS calls: threaded OpenBLAS/OpenMP only add
     # synchronisation (measured 5-10x slower on 2 cores), so use one thread.
-    with threadpool_limits(limits=1, user_api="blas"):
-        gm.fit((X - centre) / scale)
+    with threadpool_limits(limits=1):
+        gm.fit((data - centre) / scale)
     means = gm.means_ * scale + centre
     covs = gm.covariances_ * scale[None, :, None] * scale[None, None, :]
     covs = 0.5 * (covs + np.transpose(covs, (0, 2, 1)))
@@ -148,7 +155,7 @@ def condition(
     with np.errstate(divide="ignore"):
         log_w = np.log(gmm.weights)
     logp = log_w[None] - 0.5 * (maha + logdet[None] + inputs * np.log(2.0 * np.pi))
-    h = np.exp(logp - logsumexp(logp, axis=1, keepdims=True))  # (q, K)
+    h = np.exp(logp - _logsumexp_rows(logp))  # (q, K)
     mk = mu_o[None] + np.einsum("koi,qki->qko", A, diff)  # (q, K, O)
     mean = np.einsum("qk,qko->qo", h, mk)
     if not covariance:

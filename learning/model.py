@@ -68,7 +68,8 @@ def predict_gmm(gmm: GaussianMixture, t: ArrayLike, chunk: int = 4096) -> Predic
     tq = np.asarray(t, dtype=np.float64).reshape(-1)
     if not np.all(np.isfinite(tq)):
         raise InvalidConfig("query times must be finite numbers [s]")
-    means, covs = [], []
+    means: list[FloatArray] = []
+    covs: list[FloatArray] = []
     for s in range(0, max(tq.shape[0], 1), chunk):
         m, c = condition(gmm, tq[s : s + chunk])
         assert c is not None
@@ -150,8 +151,8 @@ class LearnedModel:
     phase_times: FloatArray
     norm_centre: FloatArray
     norm_scale: FloatArray
-    quality: dict[str, Any] = field(default_factory=dict)
-    timings: dict[str, float] = field(default_factory=dict)
+    quality: dict[str, Any] = field(default_factory=dict[str, Any])
+    timings: dict[str, float] = field(default_factory=dict[str, float])
     orientation: FloatArray | None = None
     torque: FloatArray | None = None
 

@@ -86,11 +86,15 @@ class _Clock:
 
 def _fit(t_ref: FloatArray, aligned: FloatArray, cfg: LearnConfig) -> GaussianMixture:
     """GMM over (D * n_ref, 7) ``[t, x, y, z, Fx, Fy, Fz]`` aligned samples."""
-    X = np.concatenate([np.column_stack([t_ref, a]) for a in aligned])
-    if cfg.gmm_max_samples is not None and X.shape[0] > cfg.gmm_max_samples:
-        X = X[:: -(-X.shape[0] // cfg.gmm_max_samples)]  # uniform stride
+    data = np.concatenate([np.column_stack([t_ref, a]) for a in aligned])
+    if cfg.gmm_max_samples is not None and data.shape[0] > cfg.gmm_max_samples:
+        data = data[:: -(-data.shape[0] // cfg.gmm_max_samples)]  # uniform stride
     return fit_gmm(
-        X, components=cfg.components, reg_covar=cfg.reg_covar, seed=cfg.seed, max_iter=cfg.max_iter
+        data,
+        components=cfg.components,
+        reg_covar=cfg.reg_covar,
+        seed=cfg.seed,
+        max_iter=cfg.max_iter,
     )
 
 
@@ -104,8 +108,8 @@ def _carried(
         orientation = _resample(t_ref, orientation, t_out)
         orientation /= np.linalg.norm(orientation, axis=1, keepdims=True)
     torque = None
-    torques = [tr.torque for tr in trajs]
-    if all(q is not None for q in torques):
+    torques = [tr.torque for tr in trajs if tr.torque is not None]
+    if len(torques) == len(trajs):
         warped = [warp_to_reference(p, q, n_ref) for p, q in zip(al.paths, torques, strict=True)]
         torque = _resample(t_ref, np.mean(warped, axis=0), t_out)
     return orientation, torque

@@ -19,6 +19,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -34,6 +35,11 @@ OUTLIER_MADS = 3.0
 OUTLIER_FLOOR = 0.1
 
 
+def _rms_norm(x: FloatArray) -> float:
+    """RMS over rows of the Euclidean norm of each (n, c) row."""
+    return math.sqrt(float(np.square(x).sum(axis=1).mean()))
+
+
 def rms_jerk(t: FloatArray, position: FloatArray, dt: float) -> float:
     """RMS jerk magnitude [m/s³] of (n, 3) ``position`` [m] at times (n,) ``t`` [s],
     resampled with step ``dt`` [s]; 0 for fewer than 4 grid points."""
@@ -43,7 +49,7 @@ def rms_jerk(t: FloatArray, position: FloatArray, dt: float) -> float:
         return 0.0
     x = np.column_stack([np.interp(grid, t, position[:, c]) for c in range(position.shape[1])])
     jerk = np.diff(x, n=3, axis=0) / dt**3
-    return float(np.sqrt(np.mean(np.sum(jerk**2, axis=1))))
+    return _rms_norm(jerk)
 
 
 def outlier_flags(distances: FloatArray, reference: int) -> tuple[list[bool], float]:
@@ -97,12 +103,8 @@ def quality_report(
         cells, cells_whole: DP cells filled, and what whole-sequence DTW of the
             same pairs would have filled.
     """
-    pos_err = [
-        float(np.sqrt(np.mean(np.sum((ref_position - a) ** 2, axis=1)))) for a in aligned_position
-    ]
-    force_err = [
-        float(np.sqrt(np.mean(np.sum((ref_force - a) ** 2, axis=1)))) for a in aligned_force
-    ]
+    pos_err = [_rms_norm(ref_position - a) for a in aligned_position]
+    force_err = [_rms_norm(ref_force - a) for a in aligned_force]
     dt = max(float(np.median(np.diff(t))) for t in demo_times)
     jerk_ref = rms_jerk(model_t, model_position, dt)
     jerk_demos = [rms_jerk(t, p, dt) for t, p in zip(demo_times, demo_positions, strict=True)]

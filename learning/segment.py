@@ -19,12 +19,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
-import numba as nb
 import numpy as np
 from numpy.typing import NDArray
-from sklearn.cluster import KMeans
+from sklearn.cluster import KMeans  # pyright: ignore[reportMissingTypeStubs]
+from threadpoolctl import threadpool_limits  # pyright: ignore[reportMissingTypeStubs]
 
+from learning._jit import njit
 from learning.errors import InvalidConfig, NotEnoughSamples
 
 __all__ = ["Segmentation", "segment_phases"]
@@ -56,8 +58,8 @@ class Segmentation:
         return int(self.durations.shape[1])
 
 
-@nb.njit(nogil=True, cache=True)
-def _monotone_labels(labels, k):
+@njit(nogil=True, cache=True)
+def _monotone_labels(labels: NDArray[np.int64], k: int) -> NDArray[np.int64]:
     """Closest ``0..0 1..1 .. k-1`` sequence (every phase non-empty) to ``labels``.
 
     ``cost[i, p]`` = fewest disagreements of samples ``0..i`` when sample ``i``
@@ -119,13 +121,18 @@ def segment_phases(
                 f"demonstration {d} has {t.shape[0]} samples, fewer than the {phases} "
                 "phases requested; use fewer clusters or longer demonstrations"
             )
-    feats = []
+    feats: list[NDArray[np.float64]] = []
     for t, z in zip(times, signals, strict=True):
         tau = (t - t[0]) / (t[-1] - t[0])
         feats.append(np.column_stack([time_weight * (tau - 0.5) / _TAU_STD, z]))
     pooled = np.vstack(feats)
-    km = KMeans(n_clusters=phases, n_init=3, random_state=seed).fit(pooled)
-    raw = km.labels_
+    # one thread: OpenMP/BLAS thread pools cost seconds of spinning on small
+    # problems on shared 2-core machines (measured 4.5 s vs 0.07 s for 6k samples)
+    with threadpool_limits(limits=1):
+        kmeans: Any = KMeans  # untyped: sklearn's annotations say n_init is a str
+        km = kmeans(n_clusters=phases, n_init=3, random_state=seed)
+        km.fit(pooled)
+    raw: NDArray[np.int64] = np.asarray(km.labels_, dtype=np.int64)
     # rank clusters by mean time fraction -> phase index
     mean_tau = np.bincount(raw, weights=pooled[:, 0], minlength=phases) / np.maximum(
         np.bincount(raw, minlength=phases), 1

@@ -1,0 +1,142 @@
+"""``lfd-studio learn``: SMMD-DTW + GMM/GMR reference from a folder of demonstrations.
+
+Reads every ``*.npz`` in ``--demos`` (files written by ``demo synth``, one
+:class:`~sim.demonstration.Demonstration` each; ``index.json`` is not
+needed), skips recordings marked incomplete (interrupted), learns with
+``--clusters`` phases and ``--components`` Gaussians, and writes the model to
+``--out`` (:func:`app.model_io.save_model`). Prints a human summary, with
+stage progress on stderr, or with ``--json`` one JSON object::
+
+    {"out", "n_demos", "skipped", "samples", "total_samples", "clusters",
+     "components", "reference", "model": {"samples", "duration_s",
+     "control_rate_hz"}, "timings_s": {"load", "segmentation", "dtw", "gmm",
+     "gmr", "save", "total"}, "quality": {...summary...}}
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from app.model_io import save_model
+from learning import LearnConfig, LearnedModel, NotEnoughDemonstrations, learn
+
+
+def _load(folder: Path) -> tuple[list[Any], list[str], list[str]]:
+    """Demonstrations in ``folder`` (sorted by name), their file names, skipped names."""
+    from sim.demonstration import Demonstration
+
+    if not folder.is_dir():
+        raise FileNotFoundError(f"--demos folder {folder} does not exist")
+    files = sorted(folder.glob("*.npz"))
+    if not files:
+        raise NotEnoughDemonstrations(f"no demonstration .npz files in {folder}")
+    demos, names, skipped = [], [], []
+    for f in files:
+        try:
+            demo = Demonstration.load(f)
+        except ValueError as exc:
+            raise type(exc)(f"{f.name}: {exc}") from exc
+        if getattr(demo, "complete", True):
+            demos.append(demo)
+            names.append(f.name)
+        else:
+            skipped.append(f.name)
+    return demos, names, skipped
+
+
+def _quality_summary(model: LearnedModel) -> dict[str, Any]:
+    q = model.quality
+    keys = (
+        "mean_rms_position_error_m",
+        "mean_rms_force_error_n",
+        "rms_jerk_reference",
+        "reference_smoother_than_all",
+        "outlier_indices",
+        "relabelled_fraction",
+        "dp_cells",
+        "dp_cells_whole_sequence",
+    )
+    out = {k: q[k] for k in keys}
+    out["rms_jerk_demos_min"] = min(q["rms_jerk_demos"])
+    out["dtw_per_sample"] = q["dtw_per_sample"]
+    return out
+
+
+def _progress(quiet: bool) -> Any:
+    last: dict[str, float] = {}
+
+    def report(stage: str, fraction: float) -> None:
+        prev = last.get(stage)
+        if quiet or (
+            prev is not None and (fraction - prev < 0.25 and fraction < 1.0 or prev == 1.0)
+        ):
+            return
+        last[stage] = fraction
+        print(f"  {stage:<12} {fraction:4.0%}", file=sys.stderr, flush=True)
+
+    return report
+
+
+def main(args: argparse.Namespace) -> int:
+    t0 = time.perf_counter()
+    demos, names, skipped = _load(Path(args.demos))
+    t_load = time.perf_counter() - t0
+    config = LearnConfig(clusters=args.clusters, components=args.components)
+    model = learn(demos, config=config, progress=_progress(bool(args.json)))
+    t1 = time.perf_counter()
+    out = save_model(model, args.out)
+    t_save = time.perf_counter() - t1
+    summary = {
+        "out": str(out),
+        "n_demos": len(demos),
+        "files": names,
+        "skipped": skipped,
+        "samples": [int(d.t.shape[0]) for d in demos],
+        "total_samples": int(sum(d.t.shape[0] for d in demos)),
+        "clusters": config.clusters,
+        "components": config.components,
+        "reference": model.reference,
+        "model": {
+            "samples": int(model.t.shape[0]),
+            "duration_s": round(model.duration, 4),
+            "control_rate_hz": config.control_rate,
+        },
+        "timings_s": {
+            "load": round(t_load, 4),
+            **{k: round(v, 4) for k, v in model.timings.items()},
+            "save": round(t_save, 4),
+            "total": round(time.perf_counter() - t0, 4),
+        },
+        "quality": _quality_summary(model),
+    }
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    q = summary["quality"]
+    print(
+        f"learned from {len(demos)} demonstration(s) ({summary['total_samples']} samples"
+        + (f", skipped incomplete {', '.join(skipped)}" if skipped else "")
+        + f") -> {out}"
+    )
+    print(
+        f"  reference demo {model.reference} ({names[model.reference]}), "
+        f"{config.clusters} phases, {config.components} Gaussians, "
+        f"{summary['model']['samples']} samples at {config.control_rate:g} Hz "
+        f"({model.duration:.2f} s)"
+    )
+    print(
+        f"  fit: RMS {q['mean_rms_position_error_m'] * 1e3:.2f} mm, "
+        f"{q['mean_rms_force_error_n']:.2f} N; jerk {q['rms_jerk_reference']:.3g} m/s³ "
+        f"(demos >= {q['rms_jerk_demos_min']:.3g}); DP cells {q['dp_cells']:,} "
+        f"(whole-sequence {q['dp_cells_whole_sequence']:,})"
+    )
+    if q["outlier_indices"]:
+        print(f"  outliers: {', '.join(names[i] for i in q['outlier_indices'])}")
+    timing = ", ".join(f"{k} {v:.2f} s" for k, v in summary["timings_s"].items())
+    print(f"  time: {timing}")
+    return 0
