@@ -1,33 +1,72 @@
-"""The simulated RJ45 assembly cell (MuJoCo): arm, wrist F/T, plug and jack, control."""
+"""The simulated RJ45 assembly cell (MuJoCo): arm, wrist F/T, plug and jack, control,
+teaching, and admittance execution."""
 
+from sim.admittance import Admittance as Admittance
+from sim.admittance import AdmittanceConfig as AdmittanceConfig
 from sim.cell import Cell as Cell
 from sim.cell import CellConfig as CellConfig
 from sim.cell import CellState as CellState
 from sim.demonstration import Demonstration as Demonstration
+from sim.demonstrator import synthesize as synthesize
+from sim.demonstrator import synthesize_many as synthesize_many
 from sim.disturbance import Disturbance as Disturbance
 from sim.errors import InvalidDemonstration as InvalidDemonstration
 from sim.errors import InvalidParameter as InvalidParameter
 from sim.errors import RecorderError as RecorderError
 from sim.errors import SimError as SimError
 from sim.errors import UnsafeReference as UnsafeReference
+from sim.evaluation import EvaluationConfig as EvaluationConfig
+from sim.execution import ExecutionConfig as ExecutionConfig
+from sim.execution import ExecutionResult as ExecutionResult
+from sim.execution import Executor as Executor
+from sim.execution import RunSession as RunSession
+from sim.feedback import ForceFeedback as ForceFeedback
+from sim.feedback import force_feedback as force_feedback
+from sim.forcefield import DryRun as DryRun
+from sim.forcefield import ForceField as ForceField
+from sim.haptic import HandleNotHeld as HandleNotHeld
+from sim.haptic import HapticConfig as HapticConfig
+from sim.haptic import HapticMapping as HapticMapping
 from sim.impedance import ImpedanceGains as ImpedanceGains
+from sim.recorder import Recorder as Recorder
+from sim.recorder import RecorderConfig as RecorderConfig
+from sim.reference import Reference as Reference
 from sim.scene import CellGeometry as CellGeometry
 from sim.scripted import InsertionTrace as InsertionTrace
 from sim.scripted import straight_insertion as straight_insertion
 
 __all__ = [
+    "Admittance",
+    "AdmittanceConfig",
     "Cell",
     "CellConfig",
     "CellGeometry",
     "CellState",
     "Demonstration",
     "Disturbance",
+    "DryRun",
+    "EvaluationConfig",
+    "ExecutionConfig",
+    "ExecutionResult",
+    "Executor",
+    "ForceFeedback",
+    "ForceField",
+    "HandleNotHeld",
+    "HapticConfig",
+    "HapticMapping",
     "ImpedanceGains",
     "InsertionTrace",
     "InvalidDemonstration",
     "InvalidParameter",
+    "Recorder",
+    "RecorderConfig",
     "RecorderError",
+    "Reference",
+    "RunSession",
     "SimError",
     "UnsafeReference",
+    "force_feedback",
     "straight_insertion",
+    "synthesize",
+    "synthesize_many",
 ]

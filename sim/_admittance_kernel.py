@@ -44,19 +44,21 @@ def admittance_step(
 ) -> None:
     """The discrete law of :mod:`sim.admittance` for one step (all arrays (3,))."""
     for i in range(3):
-        f_des = f_exp[i] + rc[i] * kadm[i] * (pos[i] - x_ref[i])
+        # The expected force, capped at what the contact currently resists plus the
+        # margin: neither the desired force nor the feedforward chase a contact
+        # that has just given way.
+        fe = f_exp[i]
+        if fe > 0.0:
+            fe = min(fe, max(force[i], 0.0) + ff_margin)
+        elif fe < 0.0:
+            fe = max(fe, min(force[i], 0.0) - ff_margin)
+        f_des = fe + rc[i] * kadm[i] * (pos[i] - x_ref[i])
         e = force[i] - f_des
         off = (d_dt[i] * offset[i] + e) / den[i]
         off = min(max(off, -max_offset), max_offset)
         offset[i] = off
         out_cmd[i] = x_ref[i] + off
-        fe = f_exp[i]
-        if fe > 0.0:
-            out_ff[i] = -min(fe, max(force[i], 0.0) + ff_margin)
-        elif fe < 0.0:
-            out_ff[i] = min(-fe, max(-force[i], 0.0) + ff_margin)
-        else:
-            out_ff[i] = 0.0
+        out_ff[i] = -fe
 
 
 @njit(cache=True, nogil=True)
@@ -70,3 +72,84 @@ def push_window(ring: np.ndarray, idx: np.ndarray, force: np.ndarray) -> None:
     idx[0] = (i + 1) % w
     if idx[1] < w:
         idx[1] += 1
+
+
+@njit(cache=True, nogil=True)
+def assess_core(
+    forces: np.ndarray,
+    held: int,
+    f_exp: np.ndarray,
+    f_sigma: np.ndarray,
+    band_min: np.ndarray,
+    band_sigma: float,
+    raw: np.ndarray,
+    cand: np.ndarray,
+    cand_time: np.ndarray,
+    state: np.ndarray,
+    min_ticks: int,
+    hist: np.ndarray,
+    dev_hist: np.ndarray,
+    deviation: np.ndarray,
+    ticks: int,
+    hold: np.ndarray,
+    period: float,
+    translation_hold: float,
+    vibration_changes: int,
+    out_mean: np.ndarray,
+    out_band: np.ndarray,
+    out_prev: np.ndarray,
+    out_changes: np.ndarray,
+    out_class: np.ndarray,
+) -> None:
+    """One evaluation tick of :class:`sim.evaluation.ForceStateEvaluator` (see its module
+    docstring): band, hysteresis and debounce of S, the history ring, H, and the class
+    per axis (0 none, 1 translation, 2 vibration). ``ticks`` counts earlier ticks."""
+    n_hist = hist.shape[0]
+    k = ticks % n_hist
+    n = min(ticks + 1, n_hist)
+    for ax in range(3):
+        m = 0.0
+        for j in range(held):
+            m += forces[j, ax]
+        m = m / held if held > 0 else 0.0
+        out_mean[ax] = m
+        b = max(band_min[ax], band_sigma * f_sigma[ax])
+        out_band[ax] = b
+        err = m - f_exp[ax]
+        r = raw[ax]
+        if err > b:
+            r = 1
+        elif err < -b:
+            r = -1
+        elif not ((r == 1 and err > 0.5 * b) or (r == -1 and err < -0.5 * b)):
+            r = 0
+        raw[ax] = r
+        cand_time[ax] = cand_time[ax] + 1 if r == cand[ax] else 1
+        cand[ax] = r
+        prev = state[ax]
+        out_prev[ax] = prev
+        if cand_time[ax] >= min_ticks:
+            state[ax] = r
+        s = state[ax]
+        hist[k, ax] = s
+        dev_hist[k, ax] = deviation[ax]
+        hold[ax] = hold[ax] + period if (s != 0 and s == prev) else 0.0
+        changes = 0
+        plus = False
+        minus = False
+        first = (ticks + 1 - n) % n_hist
+        last_v = hist[first, ax]
+        for j in range(n):
+            v = hist[(first + j) % n_hist, ax]
+            if j > 0 and v != last_v:
+                changes += 1
+            last_v = v
+            plus = plus or v == 1
+            minus = minus or v == -1
+        out_changes[ax] = changes
+        if plus and minus and changes >= vibration_changes:
+            out_class[ax] = 2
+        elif hold[ax] >= translation_hold and not (plus and minus):
+            out_class[ax] = 1
+        else:
+            out_class[ax] = 0

@@ -16,8 +16,8 @@ Per axis, every evaluation tick (10 ms by default):
   **translation** when one non-middle state has persisted for
   ``translation_hold`` seconds without any opposite state in the history
   (a lasting offset: the fixture moved); **none** otherwise;
-- vibration frequency: from the times the state entered +1 (median period),
-  or from the alternation count when fewer than two entries are known;
+- vibration frequency: ``1 / (2 T_half)`` with ``T_half`` the median time
+  between entries into opposite states (+1 then -1, or -1 then +1);
 - vibration amplitude: sqrt(2) times the RMS deviation of the TCP from its
   reference over the last one or two whole periods, after removing its
   linear trend (the slow lag of the insertion itself): what the fixture made
@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim._admittance_kernel import push_window
+from sim._admittance_kernel import assess_core, push_window
 from sim.errors import InvalidParameter
 
 NONE, TRANSLATION, VIBRATION = 0, 1, 2
@@ -135,11 +135,11 @@ class ForceStateEvaluator:
         self._dev = np.zeros((self._n_hist, 3))
         self._ticks = 0
         self._hold = np.zeros(3)
-        self._plus_entries: list[list[float]] = [[], [], []]
+        self._entries: list[list[tuple[float, int]]] = [[], [], []]  # (t, +-1) per axis
         self._band_min = np.asarray(config.band_min, dtype=np.float64)
         self._raw = np.zeros(3, dtype=np.int8)
         self._cand = np.zeros(3, dtype=np.int8)
-        self._cand_time = np.zeros(3)
+        self._cand_time = np.zeros(3, dtype=np.int64)
         self._state = np.zeros(3, dtype=np.int8)
         self._min_ticks = max(1, round(config.min_state_time / config.period))
 
@@ -153,55 +153,50 @@ class ForceStateEvaluator:
         """Evaluate at time ``t`` [s] given the expected force (3,) [N], its standard
         deviation (3,) [N] and the TCP's deviation from its reference (3,) [m]."""
         cfg = self.config
-        held = int(self._ring[1])
-        mean = self._forces[:held].mean(axis=0) if held else np.zeros(3)
-        band = np.maximum(self._band_min, cfg.band_sigma * f_sigma)
-        err = mean - f_exp
-        raw = self._raw
-        # Hysteresis: enter beyond the band, leave only back inside half of it.
-        raw[:] = np.where(
-            err > band,
-            1,
-            np.where(
-                err < -band,
-                -1,
-                np.where(
-                    (raw == 1) & (err > 0.5 * band),
-                    1,
-                    np.where((raw == -1) & (err < -0.5 * band), -1, 0),
-                ),
-            ),
+        mean, band = np.empty(3), np.empty(3)
+        prev = np.empty(3, dtype=np.int8)
+        changes = np.empty(3, dtype=np.int64)
+        axis_class = np.empty(3, dtype=np.int64)
+        assess_core(
+            self._forces,
+            int(self._ring[1]),
+            f_exp,
+            f_sigma,
+            self._band_min,
+            cfg.band_sigma,
+            self._raw,
+            self._cand,
+            self._cand_time,
+            self._state,
+            self._min_ticks,
+            self._states,
+            self._dev,
+            deviation,
+            self._ticks,
+            self._hold,
+            cfg.period,
+            cfg.translation_hold,
+            cfg.vibration_changes,
+            mean,
+            band,
+            prev,
+            changes,
+            axis_class,
         )
-        # Debounce: a new state counts once it has held for min_state_time.
-        same = raw == self._cand
-        self._cand_time = np.where(same, self._cand_time + 1, 1)
-        self._cand[:] = raw
-        prev = self._state.copy()
-        self._state[:] = np.where(self._cand_time >= self._min_ticks, raw, self._state)
         s = self._state.copy()
-        k = self._ticks % self._n_hist
-        for ax in range(3):
-            if s[ax] == 1 and prev[ax] != 1:
-                entries = self._plus_entries[ax]
-                entries.append(t)
-                del entries[:-4]
-        self._states[k] = s
-        self._dev[k] = deviation
+        for ax in np.flatnonzero((s != 0) & (s != prev)):
+            entries = self._entries[ax]
+            entries.append((t, int(s[ax])))
+            del entries[:-9]
         self._ticks += 1
         n = min(self._ticks, self._n_hist)
-        order = (np.arange(n) + (self._ticks - n)) % self._n_hist
-        hist = self._states[order]
-        changes = np.count_nonzero(np.diff(hist, axis=0) != 0, axis=0)
-        self._hold = np.where((s != 0) & (s == prev), self._hold + cfg.period, 0.0)
-        has_plus = np.any(hist == 1, axis=0)
-        has_minus = np.any(hist == -1, axis=0)
-        vib = has_plus & has_minus & (changes >= cfg.vibration_changes)
-        trans = ~vib & (self._hold >= cfg.translation_hold) & ~(has_plus & has_minus)
-        axis_class = np.where(vib, VIBRATION, np.where(trans, TRANSLATION, NONE))
+        vib = axis_class == VIBRATION
+        order = (np.arange(n) + (self._ticks - n)) % self._n_hist if vib.any() else None
         freq = np.zeros(3)
         amp = np.zeros(3)
         for ax in np.flatnonzero(vib):
-            freq[ax] = self._frequency(ax, hist[:, ax], t)
+            assert order is not None
+            freq[ax] = self._frequency(ax, t)
             amp[ax] = self._amplitude(order, n, ax, freq[ax])
         overall = int(axis_class.max())
         return Assessment(
@@ -227,12 +222,10 @@ class ForceStateEvaluator:
         resid = dev - (slope * x + icpt)
         return float(np.sqrt(2.0) * resid.std())
 
-    def _frequency(self, ax: int, hist: np.ndarray, t: float) -> float:
-        entries = self._plus_entries[ax]
-        recent = [e for e in entries if t - e <= self.config.history + 1e-9]
-        if len(recent) >= 2:
-            return float(1.0 / np.median(np.diff(recent)))
-        nz = hist[hist != 0]
-        alternations = np.count_nonzero(np.diff(nz) != 0)
-        span = len(hist) * self.config.period
-        return alternations / (2.0 * span) if span > 0 else 0.0
+    def _frequency(self, ax: int, t: float) -> float:
+        """1 / (2 x median half-period) between entries into opposite states."""
+        recent = [e for e in self._entries[ax] if t - e[0] <= 2.0 * self.config.history]
+        halves = [b[0] - a[0] for a, b in zip(recent, recent[1:], strict=False) if a[1] != b[1]]
+        if not halves:
+            return 0.0
+        return float(1.0 / (2.0 * np.median(halves)))

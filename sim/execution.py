@@ -87,6 +87,21 @@ class ExecutionResult:
     summary: dict[str, object]
 
 
+def _estimates(rec: RunRecord, sel: np.ndarray) -> dict[str, float]:
+    """Vibration estimates over the ticks classified as vibration after engagement:
+    median frequency, median and largest amplitude (the largest is what a stop saw)."""
+    vib = sel & (rec.classification == 2) if rec.t.size else sel
+    if not np.any(vib):
+        return {"amplitude_estimate_m": 0.0, "amplitude_max_m": 0.0, "frequency_estimate_hz": 0.0}
+    amp = rec.amplitude[vib].max(axis=1)
+    freq = rec.frequency[vib].max(axis=1)
+    return {
+        "amplitude_estimate_m": float(np.median(amp)),
+        "amplitude_max_m": float(amp.max()),
+        "frequency_estimate_hz": float(np.median(freq[freq > 0])) if np.any(freq > 0) else 0.0,
+    }
+
+
 class _Stop(Exception):
     def __init__(self, reason: str) -> None:
         self.reason = reason
@@ -390,8 +405,7 @@ class RunSession:
             "avg_force_n": fin.mean(axis=0).tolist(),
             "avg_abs_force_n": np.abs(fin).mean(axis=0).tolist(),
             "classification": CLASS_NAMES[worst],
-            "amplitude_estimate_m": float(rec.amplitude.max()) if rec.amplitude.size else 0.0,
-            "frequency_estimate_hz": float(rec.frequency.max()) if rec.frequency.size else 0.0,
+            **_estimates(rec, sel),
             "final_depth_m": float(rec.depth[-1]),
             "latch": bool(rec.latch[-1] > 0.5),
             "duration_s": float(rec.t[-1] - rec.t[0]),

@@ -204,10 +204,13 @@ class ForceField:
         i = int(np.argmin(clear))
         fmag = np.linalg.norm(force, axis=1)
         reasons = []
-        if clear[i] < -cfg.penetration_tol:
+        bad = np.flatnonzero(clear < -cfg.penetration_tol)
+        if bad.size:
+            j = int(bad[0])
             reasons.append(
-                f"the plug would penetrate {self.names[near[i]]} by {-clear[i] * 1e3:.2f} mm at "
-                f"t = {ref.t[idx[i]]:.2f} s (allowed {cfg.penetration_tol * 1e3:g} mm)"
+                f"the plug would penetrate {self.names[near[j]]} by {-clear[j] * 1e3:.2f} mm at "
+                f"t = {ref.t[idx[j]]:.2f} s (allowed {cfg.penetration_tol * 1e3:g} mm); deepest "
+                f"{-clear[i] * 1e3:.2f} mm into {self.names[near[i]]} at t = {ref.t[idx[i]]:.2f} s"
             )
         k = int(np.argmax(fmag))
         if fmag[k] > cfg.force_limit:

@@ -1,0 +1,90 @@
+"""``lfd-studio bench execute``: what admittance execution costs per control step.
+
+Figures (one JSON object):
+    admittance_us: the per-step outer loop (wrist force, admittance law,
+        evaluation window) [us], measured as the difference between stepping
+        the cell with and without it, in contact.
+    evaluation_us_per_step: the force-state evaluation at 100 Hz, amortised over
+        the 10 control steps of each tick [us].
+    overhead_us: their sum (goal <= 10 us).
+    run_rtf: sim seconds per wall second of a whole run (1 mm 1 Hz vibration).
+    experiment_vibration_s: wall time of the vibration experiment (3 frequencies
+        x 2 controllers), learning from six scripted demonstrations included.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from sim import Cell, Disturbance, straight_insertion
+from sim.execution import Executor
+from sim.experiments import vibration_experiment
+from sim.reference import Reference
+
+
+def _best(fn, reps: int = 5) -> float:
+    best = np.inf
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def measure() -> dict[str, float]:
+    from learning import learn
+    from sim.demonstrator import synthesize_many
+
+    t0 = time.perf_counter()
+    model = learn(synthesize_many(6, seed=0))
+    learn_s = time.perf_counter() - t0
+    reference = Reference.from_model(model)
+    cell = Cell()
+    straight_insertion(cell)  # plug pressed at full depth: contact costs included
+    session = Executor(cell, reference).start(Disturbance())
+    straight_insertion(cell)
+    n = 5000
+    hook = session._control  # the per-step outer loop of a run  # noqa: SLF001
+    bare = _best(lambda: cell.advance(n))
+    session.k[0] = 0
+    with_hook = _best(lambda: (session.k.__setitem__(0, 0), cell.advance(n, hook)))
+    adm_us = max(0.0, (with_hook - bare) / n * 1e6)
+    st = cell.state()
+    zero = np.zeros(3)
+    ticks = 2000
+    ev = session.evaluator
+    t_eval = _best(lambda: [ev.assess(st.time + k * 0.01, zero, zero, zero) for k in range(ticks)])
+    eval_us = t_eval / ticks / session.ticks * 1e6
+    t0 = time.perf_counter()
+    res = Executor(Cell(), reference).run(
+        Disturbance(kind="vibration", amplitude=0.001, frequency=1.0)
+    )
+    run_wall = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    vibration_experiment(reference)
+    exp_s = time.perf_counter() - t0 + learn_s
+    return {
+        "admittance_us": round(adm_us, 2),
+        "evaluation_us_per_step": round(eval_us, 2),
+        "overhead_us": round(adm_us + eval_us, 2),
+        "overhead_goal_us": 10.0,
+        "bare_step_us": round(bare / n * 1e6, 2),
+        "run_rtf": round(float(res.record.t[-1]) / run_wall, 2),
+        "learn_s": round(learn_s, 2),
+        "experiment_vibration_s": round(exp_s, 2),
+        "experiment_goal_s": 60.0,
+    }
+
+
+def main(args: argparse.Namespace) -> int:
+    figures = measure()
+    if args.json:
+        print(json.dumps(figures))
+    else:
+        for k, v in figures.items():
+            print(f"{k:>24}: {v}")
+    return 0

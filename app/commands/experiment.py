@@ -1,0 +1,184 @@
+"""``lfd-studio experiment vibration|disturbance``: the paper's experiments.
+
+``vibration`` learns from six scripted demonstrations (or takes ``--model``),
+inserts under fixture vibration in Y at each frequency with admittance and
+with impedance only, prints Table 1 (frequency, average FX, FY, FZ over the
+insertion) plus peak |F|, success and stop per row, and writes ``table1.csv``,
+``figure6_forces.png``, ``figure7_trajectory.png`` and ``results.json`` into
+``--out``. ``disturbance`` runs the labelled sweep and reports the
+classification accuracy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from sim import Cell
+from sim.errors import InvalidParameter
+from sim.experiments import disturbance_sweep, vibration_experiment
+from sim.reference import Reference
+
+_FIELDS = (
+    "freq_hz",
+    "controller",
+    "avg_fx",
+    "avg_fy",
+    "avg_fz",
+    "avg_abs_fy",
+    "peak_f",
+    "success",
+    "stopped",
+    "classification",
+)
+
+
+def _reference(model_path: str | None, quiet: bool) -> tuple[Reference, Any]:
+    from app.model_io import load_model
+
+    if model_path is not None:
+        model = load_model(model_path)
+    else:
+        from learning import learn
+        from sim.demonstrator import synthesize_many
+
+        if not quiet:
+            print("learning from six scripted demonstrations ...", file=sys.stderr, flush=True)
+        model = learn(synthesize_many(6, seed=0))
+    return Reference.from_model(model, dt=Cell().config.timestep), model
+
+
+def _progress(quiet: bool, label: str):  # noqa: ANN202
+    def report(fraction: float) -> None:
+        if not quiet:
+            print(f"  {label} {fraction:4.0%}", file=sys.stderr, flush=True)
+
+    return report
+
+
+def _plots(results: dict, out: Path) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    freqs = sorted({f for f, _ in results})
+    fig, axes = plt.subplots(len(freqs), 3, figsize=(12, 2.6 * len(freqs)), squeeze=False)
+    for r, f in enumerate(freqs):
+        for c, name in enumerate(("Fx", "Fy", "Fz")):
+            ax = axes[r][c]
+            for ctrl, style in (("impedance", "--"), ("admittance", "-")):
+                rec = results[(f, ctrl)].record
+                ax.plot(rec.t, rec.force[:, c], style, lw=0.8, label=ctrl)
+            rec = results[(f, "admittance")].record
+            ax.plot(rec.t, rec.expected_force[:, c], ":", lw=0.8, color="k", label="expected")
+            ax.set_title(f"{f:g} Hz: {name} [N]", fontsize=9)
+            ax.set_xlabel("t [s]", fontsize=8)
+        axes[r][0].legend(fontsize=7)
+    fig.tight_layout()
+    f6 = out / "figure6_forces.png"
+    fig.savefig(f6, dpi=110)
+    plt.close(fig)
+    fig, axes = plt.subplots(len(freqs), 2, figsize=(10, 2.6 * len(freqs)), squeeze=False)
+    for r, f in enumerate(freqs):
+        rec = results[(f, "admittance")].record
+        base = results[(f, "impedance")].record
+        ax = axes[r][0]
+        ax.plot(rec.t, rec.position[:, 1] * 1e3, label="TCP y (admittance)")
+        ax.plot(base.t, base.position[:, 1] * 1e3, "--", label="TCP y (impedance)")
+        ax.plot(
+            rec.t,
+            (rec.reference[:, 1] + rec.fixture) * 1e3,
+            ":",
+            color="k",
+            label="reference + fixture",
+        )
+        ax.set_title(f"{f:g} Hz: Y [mm]", fontsize=9)
+        ax.legend(fontsize=7)
+        ax = axes[r][1]
+        ax.plot(rec.t, rec.position[:, 2] * 1e3, label="TCP z")
+        ax.plot(rec.t, rec.reference[:, 2] * 1e3, ":", color="k", label="reference z")
+        ax.set_title(f"{f:g} Hz: Z [mm]", fontsize=9)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    f7 = out / "figure7_trajectory.png"
+    fig.savefig(f7, dpi=110)
+    plt.close(fig)
+    return [str(f6), str(f7)]
+
+
+def _vibration(args: argparse.Namespace) -> int:
+    if not 0 < args.amplitude_mm <= 5:
+        raise InvalidParameter(f"--amplitude-mm must be in (0, 5], got {args.amplitude_mm:g}")
+    for f in args.freqs:
+        if not 0 < f <= 5:
+            raise InvalidParameter(f"--freqs values must be in (0, 5] Hz, got {f:g}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    reference, _ = _reference(args.model, args.json)
+    exp = vibration_experiment(
+        reference,
+        freqs=args.freqs,
+        amplitude=args.amplitude_mm * 1e-3,
+        progress=_progress(args.json, "runs"),
+    )
+    rows = exp["rows"]
+    with (out / "table1.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=_FIELDS)
+        w.writeheader()
+        for row in rows:  # type: ignore[union-attr]
+            w.writerow({k: row[k] for k in _FIELDS})
+    figures = _plots(exp["results"], out)  # type: ignore[arg-type]
+    summary = {
+        "rows": rows,
+        "amplitude_mm": args.amplitude_mm,
+        "table_csv": str(out / "table1.csv"),
+        "figures": figures,
+        "wall_s": round(time.perf_counter() - t0, 2),
+    }
+    (out / "results.json").write_text(json.dumps(summary, indent=1))
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"Table 1: average force over the insertion, vibration {args.amplitude_mm:g} mm in Y")
+        print(
+            f"{'freq':>6} {'controller':>11} {'avg FX':>8} {'avg FY':>8} {'avg FZ':>8} "
+            f"{'|FY|':>7} {'peak|F|':>8} {'success':>8} {'stopped':>8}"
+        )
+        for r in rows:  # type: ignore[union-attr]
+            print(
+                f"{r['freq_hz']:6.2f} {r['controller']:>11} {r['avg_fx']:8.4f} {r['avg_fy']:8.4f} "
+                f"{r['avg_fz']:8.4f} {r['avg_abs_fy']:7.4f} {r['peak_f']:8.3f} "
+                f"{r['success']!s:>8} {r['stopped']!s:>8}"
+            )
+        print(f"wrote {out / 'table1.csv'}, {', '.join(figures)}")
+    return 0
+
+
+def _disturbance(args: argparse.Namespace) -> int:
+    reference, _ = _reference(args.model, args.json)
+    sweep = disturbance_sweep(reference, progress=_progress(args.json, "cases"))
+    if args.json:
+        print(json.dumps(sweep))
+    else:
+        for c in sweep["cases"]:  # type: ignore[union-attr]
+            mark = "ok " if c["correct"] else "BAD"
+            print(
+                f"{mark} {c['case']:<26} -> {c['classification']:<12} amp "
+                f"{c['amplitude_estimate_mm']:.2f} mm  f {c['frequency_estimate_hz']:.2f} Hz  "
+                f"{c['outcome']}"
+            )
+        print(f"classification accuracy: {float(sweep['accuracy']):.1%}")  # type: ignore[arg-type]
+    return 0
+
+
+def main(args: argparse.Namespace) -> int:
+    if args.experiment_command == "vibration":
+        return _vibration(args)
+    return _disturbance(args)

@@ -1,0 +1,103 @@
+"""``lfd-studio execute`` and ``lfd-studio experiment`` end to end (real cell, real files)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import re
+
+import pytest
+
+from app.cli import main
+from app.model_io import save_model
+
+
+@pytest.fixture(scope="module")
+def model_file(learned_model, tmp_path_factory):
+    return str(save_model(learned_model, tmp_path_factory.mktemp("model") / "model.npz"))
+
+
+def _run(capsys, argv):
+    code = main(argv)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_execute_json_reports_success_under_vibration(capsys, model_file):
+    code, out, _ = _run(
+        capsys,
+        ["execute", "--model", model_file, "--vibration-hz", "1", "--amplitude-mm", "1", "--json"],
+    )
+    assert code == 0
+    res = json.loads(out)
+    assert res["outcome"] == "success" and res["dry_run"]["safe"]
+    assert res["summary"]["classification"] == "vibration"
+    assert res["summary"]["controller"] == "admittance"
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["execute", "--model", "/nonexistent/model.npz"], "no model file"),
+        (["execute", "--model", "MODEL", "--vibration-hz", "1"], "needs both"),
+        (["execute", "--model", "MODEL", "--shift-mm", "50"], "shift must be within"),
+        (
+            ["execute", "--model", "MODEL", "--vibration-hz", "9", "--amplitude-mm", "1"],
+            r"frequency must be in \(0, 5\] Hz",
+        ),
+        (["experiment", "vibration", "--amplitude-mm", "-1", "--out", "OUT"], "amplitude-mm"),
+    ],
+)
+def test_bad_cli_input_gives_one_line_and_exit_2(capsys, model_file, tmp_path, argv, match):
+    argv = [model_file if a == "MODEL" else str(tmp_path) if a == "OUT" else a for a in argv]
+    code, out, err = _run(capsys, argv)
+    assert code == 2
+    assert out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("lfd-studio: error:")
+    assert re.search(match, lines[0])
+
+
+def test_experiment_vibration_writes_table_and_figures(capsys, model_file, tmp_path):
+    code, out, _ = _run(
+        capsys,
+        [
+            "experiment",
+            "vibration",
+            "--freqs",
+            "1.0",
+            "--model",
+            model_file,
+            "--out",
+            str(tmp_path),
+            "--json",
+        ],
+    )
+    assert code == 0
+    res = json.loads(out)
+    rows = res["rows"]
+    assert {r["controller"] for r in rows} == {"admittance", "impedance"}
+    for r in rows:
+        assert set(r) >= {
+            "freq_hz",
+            "controller",
+            "avg_fx",
+            "avg_fy",
+            "avg_fz",
+            "peak_f",
+            "success",
+            "stopped",
+        }
+    with (tmp_path / "table1.csv").open() as fh:
+        assert len(list(csv.DictReader(fh))) == 2
+    for name in ("figure6_forces.png", "figure7_trajectory.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_experiment_disturbance_sweep_accuracy(capsys, model_file):
+    code, out, _ = _run(capsys, ["experiment", "disturbance", "--model", model_file, "--json"])
+    assert code == 0
+    res = json.loads(out)
+    assert len(res["cases"]) == 16
+    assert res["accuracy"] >= 0.95
+    assert {c["expected"] for c in res["cases"]} == {"none", "translation", "vibration"}
