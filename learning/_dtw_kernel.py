@@ -4,22 +4,29 @@ The accumulated-cost matrix is filled in *strips* of ``_R = 4`` rows. Inside
 a strip the four rows advance in a skewed wave: at step ``s`` row ``r``
 computes column ``s - r``, so the four cells of one step are independent and
 their min/add chains overlap in the CPU instead of waiting on each other
-(a single row is one long serial chain). Local cost ``||a_i - b_j||²`` is
-computed a block of ``_BLK`` steps ahead with contiguous slice views of
-``b`` transposed (channel-major), so those loops compile to SIMD and stay
-in L1 cache. Only one row of accumulated cost per strip is kept (two
-buffers ``P``/``Q`` of length ``m``); for the path each cell stores one
-``uint8`` direction: 0 diagonal, 1 up (``i-1``), 2 left (``j-1``); ties
-prefer diagonal, then up, as dtaidistance does.
+(a single row is one long serial chain, about 1.6x slower here).
+
+Local cost ``||a_i - b_j||²`` of the four rows is computed one block of
+``_BLK`` steps ahead (:func:`_cost4`): each value of ``b`` (transposed,
+channel-major, contiguous slice views, so the loop compiles to SIMD) is
+loaded once for the four rows and the block stays in L1 cache. Only one row
+of accumulated cost is kept between strips (``prev``/``cur``, length m);
+for the path each cell stores one ``uint8`` direction: 0 diagonal, 1 up
+(``i-1``), 2 left (``j-1``); ties prefer diagonal, then up, as dtaidistance
+does.
 
 Cells outside the band get local cost ``+inf``; cells before column 0 or
 after the strip's last column ("fake" cells of the skew) get ``+inf`` too
-and write into padding, so the hot loop has no branches.
+and write into padding, so the hot loop has no branches. Rows left over
+after the last full strip are done one at a time with the same layout.
 
 Direction layout: strip ``k`` (rows ``4k .. 4k+3``, union column range
-``[LO, HI)``, ``SW = HI - LO + 4``) starts at ``offs[k]``; row ``r`` of it is
-``dirs[offs[k] + r*SW : ...]`` and cell ``(i, j)`` sits at index
-``j - LO + r`` of that row.
+``[col0, hi)``, ``sw = hi - col0 + 4``) starts at ``offs[k]``; row ``r`` of
+it is ``dirs[offs[k] + r*sw : ...]`` and cell ``(i, j)`` sits at index
+``j - col0 + r`` of that row.
+
+Measured on a 2-core Xeon VM (AVX-512, numba 0.68): 500 Mcell/s for an
+8000 x 8000, 6-channel path (dtaidistance's C path: about 110).
 """
 
 from __future__ import annotations
@@ -174,6 +181,80 @@ def strip_layout(lo: I64, hi: I64) -> I64:
 
 
 @njit(nogil=True, cache=True, fastmath={"contract"})
+def _strip(  # noqa: PLR0917
+    a: F64, bT: F64, lo: I64, hi: I64, i0: int, D: U8, prev: F64, cur: F64, C: F64
+) -> None:
+    """Rows ``i0 .. i0+3``: read ``D(i0-1, .)`` from ``prev``, write ``D(i0+3, .)``
+    into ``cur`` and the directions into ``D`` (4 rows of ``sw`` bytes)."""
+    pad = _R
+    col0 = lo[i0]
+    sw = hi[i0 + _R - 1] - col0 + _R
+    D0 = D[0:sw]
+    D1 = D[sw : 2 * sw]
+    D2 = D[2 * sw : 3 * sw]
+    D3 = D[3 * sw : 4 * sw]
+    l0 = _INF  # l_r: the last value of row r (its left neighbour)
+    l1 = _INF
+    l2 = _INF
+    l3 = _INF
+    q0 = _INF  # q_r: the value before l_r (the next row's diagonal)
+    q1 = _INF
+    q2 = _INF
+    nsteps = sw - 1
+    for s0 in range(0, nsteps, _BLK):
+        s1 = min(nsteps, s0 + _BLK)
+        L = s1 - s0
+        _cost4(a, i0, bT, col0 + s0 - _R + 1, col0 + s1, lo, hi, C)
+        C0 = C[0, 3 : 3 + L]  # row r at step s reads column col0 + s - r
+        C1 = C[1, 2 : 2 + L]
+        C2 = C[2, 1 : 1 + L]
+        C3 = C[3, 0:L]
+        E0 = D0[s0:s1]
+        E1 = D1[s0:s1]
+        E2 = D2[s0:s1]
+        E3 = D3[s0:s1]
+        Pd = prev[pad + col0 + s0 : pad + col0 + s1]
+        Pu = prev[pad + col0 + s0 + 1 : pad + col0 + s1 + 1]
+        Qo = cur[pad + col0 + s0 - _R + 2 : pad + col0 + s1 - _R + 2]
+        for t in range(L):  # 0-based loops on views: no index wraparound code
+            v, dr = _cell(q2, l2, l3, C3[t])
+            l3 = v
+            E3[t] = dr
+            Qo[t] = v
+            v, dr = _cell(q1, l1, l2, C2[t])
+            q2 = l2
+            l2 = v
+            E2[t] = dr
+            v, dr = _cell(q0, l0, l1, C1[t])
+            q1 = l1
+            l1 = v
+            E1[t] = dr
+            v, dr = _cell(Pd[t], Pu[t], l0, C0[t])
+            q0 = l0
+            l0 = v
+            E0[t] = dr
+
+
+@njit(nogil=True, cache=True, fastmath={"contract"})
+def _row(  # noqa: PLR0917
+    a: F64, bT: F64, lo: I64, hi: I64, i: int, Dr: U8, shift: int, prev: F64, cur: F64
+) -> None:
+    """One row ``i`` (tail of the last strip): direction of column j at ``Dr[j - shift]``."""
+    pad = _R
+    c = np.empty(_BLK)
+    cur[pad + lo[i]] = _INF  # D(i, lo[i] - 1): outside the band
+    left = _INF
+    for j0 in range(lo[i], hi[i], _BLK):
+        j1 = min(hi[i], j0 + _BLK)
+        _cost(a, i, bT, j0, j1, lo[i], hi[i], c)
+        for j in range(j0, j1):
+            v, dr = _cell(prev[pad + j], prev[pad + j + 1], left, c[j - j0])
+            left = v
+            cur[pad + j + 1] = v
+            Dr[j - shift] = dr
+
+
+@njit(nogil=True, cache=True)
 def fill(  # noqa: PLR0917
     a: F64, bT: F64, lo: I64, hi: I64, offs: I64, dirs: U8, store: bool
 ) -> float:
@@ -197,74 +278,17 @@ def fill(  # noqa: PLR0917
     C = np.empty((_R, _BLK + _R))
     nfull = n // _R
     for k in range(nfull):
-        i0 = k * _R
-        col0 = lo[i0]
-        sw = hi[i0 + _R - 1] - col0 + _R
         base = offs[k] if store else 0
-        D0 = dirs[base : base + sw]
-        D1 = dirs[base + sw : base + 2 * sw]
-        D2 = dirs[base + 2 * sw : base + 3 * sw]
-        D3 = dirs[base + 3 * sw : base + 4 * sw]
-        l0 = _INF
-        l1 = _INF
-        l2 = _INF
-        l3 = _INF
-        q0 = _INF
-        q1 = _INF
-        q2 = _INF
-        nsteps = sw - 1
-        for s0 in range(0, nsteps, _BLK):
-            s1 = min(nsteps, s0 + _BLK)
-            L = s1 - s0
-            _cost4(a, i0, bT, col0 + s0 - _R + 1, col0 + s1, lo, hi, C)
-            C0 = C[0, 3 : 3 + L]  # row r at step s reads column col0 + s - r
-            C1 = C[1, 2 : 2 + L]
-            C2 = C[2, 1 : 1 + L]
-            C3 = C[3, 0:L]
-            E0 = D0[s0:s1]
-            E1 = D1[s0:s1]
-            E2 = D2[s0:s1]
-            E3 = D3[s0:s1]
-            Pd = prev[pad + col0 + s0 : pad + col0 + s1]
-            Pu = prev[pad + col0 + s0 + 1 : pad + col0 + s1 + 1]
-            Qo = cur[pad + col0 + s0 - _R + 2 : pad + col0 + s1 - _R + 2]
-            for t in range(L):  # 0-based loops on views: no index wraparound code
-                v, dr = _cell(q2, l2, l3, C3[t])
-                l3 = v
-                E3[t] = dr
-                Qo[t] = v
-                v, dr = _cell(q1, l1, l2, C2[t])
-                q2 = l2
-                l2 = v
-                E2[t] = dr
-                v, dr = _cell(q0, l0, l1, C1[t])
-                q1 = l1
-                l1 = v
-                E1[t] = dr
-                v, dr = _cell(Pd[t], Pu[t], l0, C0[t])
-                q0 = l0
-                l0 = v
-                E0[t] = dr
+        _strip(a, bT, lo, hi, k * _R, dirs[base : base + offs[k + 1] - offs[k]], prev, cur, C)
         prev, cur = cur, prev
     if nfull * _R < n:  # tail rows, one at a time, same layout
         i0 = nfull * _R
         col0 = lo[i0]
         sw = hi[n - 1] - col0 + _R
         base = offs[nfull] if store else 0
-        c = np.empty(_BLK)
         for i in range(i0, n):
             r = i - i0
-            Dr = dirs[base + r * sw : base + (r + 1) * sw]
-            cur[pad + lo[i]] = _INF
-            left = _INF
-            for j0 in range(lo[i], hi[i], _BLK):
-                j1 = min(hi[i], j0 + _BLK)
-                _cost(a, i, bT, j0, j1, lo[i], hi[i], c)
-                for j in range(j0, j1):
-                    v, dr = _cell(prev[pad + j], prev[pad + j + 1], left, c[j - j0])
-                    left = v
-                    cur[pad + j + 1] = v
-                    Dr[j - col0 + r] = dr
+            _row(a, bT, lo, hi, i, dirs[base + r * sw : base + (r + 1) * sw], col0 - r, prev, cur)
             prev, cur = cur, prev
     return float(prev[pad + m])
 

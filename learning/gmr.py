@@ -19,7 +19,8 @@ returns the parameters converted back to SI units.
     \Sigma(t) = \sum_k h_k \left(\Sigma_{k,OO} - \Sigma_{k,OI}\Sigma_{k,II}^{-1}
                 \Sigma_{k,IO} + (\hat\mu_k - \mu)(\hat\mu_k - \mu)^\top\right),
 
-vectorised over all query times (einsum; responsibilities via logsumexp).
+vectorised over all query times (einsum; responsibilities normalised with
+the max shift of logsumexp, so queries far from every component stay finite).
 It is the same distribution as ``gmr.GMM.condition(...).to_mvn()``.
 """
 
@@ -30,7 +31,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.special import logsumexp  # pyright: ignore[reportMissingTypeStubs, reportUnknownVariableType]
 from sklearn.mixture import GaussianMixture as _SkGMM  # pyright: ignore[reportMissingTypeStubs]
 from threadpoolctl import threadpool_limits  # pyright: ignore[reportMissingTypeStubs]
 
@@ -41,10 +41,11 @@ __all__ = ["GaussianMixture", "condition", "fit_gmm"]
 FloatArray = NDArray[np.float64]
 
 
-def _logsumexp_rows(x: FloatArray) -> FloatArray:
-    """(q, K) -> (q, 1) ``log(sum(exp(x), axis=1))``, stable."""
-    out: FloatArray = logsumexp(x, axis=1, keepdims=True)  # pyright: ignore[reportUnknownVariableType]
-    return out
+def _responsibilities(logp: FloatArray) -> FloatArray:
+    """(q, K) log joint densities -> (q, K) rows normalised to 1, via the max
+    shift of logsumexp (no overflow or 0/0 far from every component)."""
+    e = np.exp(logp - logp.max(axis=1, keepdims=True))
+    return e / e.sum(axis=1, keepdims=True)
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -155,12 +156,16 @@ def condition(
     with np.errstate(divide="ignore"):
         log_w = np.log(gmm.weights)
     logp = log_w[None] - 0.5 * (maha + logdet[None] + inputs * np.log(2.0 * np.pi))
-    h = np.exp(logp - _logsumexp_rows(logp))  # (q, K)
+    h = _responsibilities(logp)  # (q, K)
+    if not covariance:  # sum_k h_k (mu_k + A_k diff_k) as two (q, K) matrix products
+        q, K = h.shape
+        hd = (h[:, :, None] * diff).reshape(q, K * inputs)
+        return h @ mu_o + hd @ A.transpose(0, 2, 1).reshape(K * inputs, -1), None
     mk = mu_o[None] + np.einsum("koi,qki->qko", A, diff)  # (q, K, O)
     mean = np.einsum("qk,qko->qo", h, mk)
-    if not covariance:
-        return mean, None
     s_cond = s_oo - np.einsum("koi,kpi->kop", A, s_oi)  # (K, O, O)
     dev = mk - mean[:, None, :]
-    cov = np.einsum("qk,kop->qop", h, s_cond) + np.einsum("qk,qko,qkp->qop", h, dev, dev)
+    n_out = s_cond.shape[1]
+    cov = (h @ s_cond.reshape(s_cond.shape[0], n_out * n_out)).reshape(-1, n_out, n_out)
+    cov += np.matmul((h[:, :, None] * dev).transpose(0, 2, 1), dev)  # (q, O, K) @ (q, K, O)
     return mean, cov

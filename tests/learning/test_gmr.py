@@ -55,7 +55,7 @@ def test_matches_gmr_library(k: int, dim: int) -> None:
     np.testing.assert_allclose(mean, ref.predict([0], tq[:, None]), rtol=1e-9, atol=1e-9)
     means_only, none = condition(g, tq, covariance=False)
     assert none is None
-    np.testing.assert_array_equal(means_only, mean)
+    np.testing.assert_allclose(means_only, mean, rtol=1e-12, atol=1e-12)
 
 
 def test_far_queries_stay_finite() -> None:

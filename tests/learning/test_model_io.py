@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+import json
 from pathlib import Path
 
 import numpy as np
@@ -53,3 +55,31 @@ def test_missing_and_corrupt_files(model: LearnedModel, tmp_path: Path) -> None:
         LearnedModel.from_arrays(arrays, model.metadata())
     with pytest.raises(InvalidModel, match="format"):
         LearnedModel.from_arrays(model.to_arrays(), {"format": "other"})
+
+
+def test_learn_command_writes_a_loadable_model(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    demonstration = pytest.importorskip("sim.demonstration")
+    from app.commands import learn as learn_cmd
+
+    folder = tmp_path / "demos"
+    folder.mkdir()
+    for k, d in enumerate(insertion_demos(3, seed=11)):
+        n = len(d.t)
+        demonstration.Demonstration(
+            t=d.t, position=d.position, orientation=np.tile([1.0, 0, 0, 0], (n, 1)),
+            force=d.force, torque=np.zeros((n, 3)), handle=d.position, fixture=np.zeros(n),
+            depth=np.zeros(n), latch=np.zeros(n), rate=100.0, complete=k != 2,
+        ).save(folder / f"demo_{k:03d}.npz")  # fmt: skip
+    out = tmp_path / "model.npz"
+    args = argparse.Namespace(demos=str(folder), clusters=4, components=5, out=str(out), json=True)
+    assert learn_cmd.main(args) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["n_demos"] == 2 and summary["skipped"] == ["demo_002.npz"]
+    assert summary["out"] == str(out) and summary["clusters"] == 4 and summary["components"] == 5
+    assert set(summary["timings_s"]) >= {"load", "segmentation", "dtw", "gmm", "gmr", "save"}
+    model = load_model(out)
+    assert model.config.clusters == 4 and model.demos == 2
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        learn_cmd.main(argparse.Namespace(**{**vars(args), "demos": str(tmp_path / "none")}))
