@@ -310,16 +310,30 @@ class Cell:
 
     def insertion(self) -> tuple[float, float, bool, bool]:
         """(depth [m], latch angle [rad], latch engaged, success)."""
-        d, g = self.data, self.geometry
-        tip = d.site_xpos[self._tcp]
-        mouth = self.mouth_position()
-        in_xy = bool(np.all(np.abs(tip[:2] - mouth[:2]) < _IN_JACK_XY))
-        depth = max(0.0, float(mouth[2] - tip[2])) if in_xy else 0.0
+        d = self.data
         angle = float(d.qpos[self._latch_q])
+        depth, latch, success = self.insertion_of(
+            d.site_xpos[self._tcp], float(d.qpos[self._fix_q]), angle
+        )
+        return float(depth), angle, bool(latch), bool(success)
+
+    def insertion_of(
+        self, tip: np.ndarray, fixture: np.ndarray | float, angle: np.ndarray | float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Depth [m], latch engaged and success for tip positions (..., 3) [m], fixture
+        offsets (...) [m] and latch angles (...) [rad]; vectorised (the recorder
+        converts whole chunks with it)."""
+        g, mouth = self.geometry, self.mouth_home
+        tip = np.asarray(tip, dtype=np.float64)
+        fix = np.asarray(fixture, dtype=np.float64)
+        in_xy = (np.abs(tip[..., 0] - mouth[0]) < _IN_JACK_XY) & (
+            np.abs(tip[..., 1] - (mouth[1] + fix)) < _IN_JACK_XY
+        )
+        depth = np.where(in_xy, np.maximum(0.0, mouth[2] - tip[..., 2]), 0.0)
         rest = float(self.model.qpos_spring[self._latch_q])
-        latch = depth >= g.latch_depth and angle >= _LATCH_RETURN * rest
-        success = latch and depth >= g.depth - _DEPTH_TOL
-        return depth, angle, latch, success
+        latch = (depth >= g.latch_depth) & (np.asarray(angle) >= _LATCH_RETURN * rest)
+        success = latch & (depth >= g.depth - _DEPTH_TOL)
+        return depth, latch, success
 
     def state(self) -> CellState:
         """An immutable snapshot of the current state."""

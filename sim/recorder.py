@@ -13,8 +13,8 @@ F/T reading from :meth:`Cell.force_sources`, joint positions) into a
 preallocated row with a compiled kernel; turning them into the
 :class:`~sim.demonstration.Demonstration` fields (compensated base-frame
 wrench, quaternion, depth, latch) is vectorised and done per chunk, with the
-same formulas as :meth:`Cell.wrench` and :meth:`Cell.insertion` (the tests
-check the recorded last sample against :meth:`Cell.state`).
+same formulas as :meth:`Cell.wrench` and with :meth:`Cell.insertion_of` (the
+tests check the recorded last sample against :meth:`Cell.state`).
 
 Streaming: ``on_chunk(arrays)`` receives every ``chunk_seconds`` the newly
 recorded samples as a dict of the :data:`~sim.demonstration.ARRAY_FIELDS`
@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numba import njit
 
-from sim.cell import _IN_JACK_XY, _LATCH_RETURN, Cell
+from sim.cell import Cell
 from sim.demonstration import ARRAY_FIELDS, Demonstration
 from sim.errors import InvalidParameter, RecorderError
 from sim.kinematics import mat_to_quat
@@ -158,7 +158,6 @@ class Recorder:
             [self._tcp, self._ft, self._plug, self._fs, self._ts, self._fq, self._lq],
             dtype=np.int64,
         )
-        self._latch_min = _LATCH_RETURN * float(m.qpos_spring[self._lq])
         # Views into MjData (stable for the data's lifetime), read in the hot path.
         self._xpos, self._xmat = d.site_xpos, d.site_xmat
         self._com, self._qpos = d.subtree_com, d.qpos
@@ -331,13 +330,8 @@ class Recorder:
         out["handle"][a:b] = raw[:, 34:37]
         fix = raw[:, 37]
         out["fixture"][a:b] = fix
-        mouth = self.cell.mouth_home
-        in_xy = (np.abs(tip[:, 0] - mouth[0]) < _IN_JACK_XY) & (
-            np.abs(tip[:, 1] - (mouth[1] + fix)) < _IN_JACK_XY
-        )
-        depth = np.where(in_xy, np.maximum(0.0, mouth[2] - tip[:, 2]), 0.0)
+        depth, latch, _ = self.cell.insertion_of(tip, fix, raw[:, 38])
         out["depth"][a:b] = depth
-        latch = (depth >= self.cell.geometry.latch_depth) & (raw[:, 38] >= self._latch_min)
         out["latch"][a:b] = latch
         self._converted = b
 
