@@ -25,7 +25,7 @@ Direction layout: strip ``k`` (rows ``4k .. 4k+3``, union column range
 it is ``dirs[offs[k] + r*sw : ...]`` and cell ``(i, j)`` sits at index
 ``j - col0 + r`` of that row.
 
-Measured on a 2-core Xeon VM (AVX-512, numba 0.68): 500 Mcell/s for an
+Measured on a 2-core Xeon VM (AVX-512, numba 0.68): about 600 Mcell/s for an
 8000 x 8000, 6-channel path (dtaidistance's C path: about 110).
 """
 

@@ -103,6 +103,58 @@ def pair_path(
     return np.vstack(parts), float(np.sqrt(total))
 
 
+class _Ticker:
+    """Completed-fraction reports, from the calling thread only."""
+
+    def __init__(self, total: int, progress: Callable[[float], None] | None) -> None:
+        self.total = max(total, 1)
+        self.done = 0
+        self.progress = progress
+
+    def tick(self) -> None:
+        self.done += 1
+        if self.progress is not None:
+            self.progress(self.done / self.total)
+
+
+def _check_bounds(signals: Sequence[FloatArray], bl: list[Bounds]) -> None:
+    if len(bl) != len(signals):
+        raise InvalidConfig(f"got {len(bl)} phase bounds for {len(signals)} demonstrations")
+    phases = {None if b is None else len(b) for b in bl}
+    if len(phases) != 1:
+        raise InvalidConfig("every demonstration needs the same number of phases")
+    for d, (s, b) in enumerate(zip(signals, bl, strict=True)):
+        if b is not None and (b[0] != 0 or b[-1] != len(s) or np.any(np.diff(b) < 1)):
+            raise InvalidConfig(
+                f"phase bounds of demonstration {d} must rise strictly from 0 to {len(s)}"
+            )
+
+
+def _medoid(
+    signals: Sequence[FloatArray],
+    bl: list[Bounds],
+    band: int | None,
+    pool: ThreadPoolExecutor,
+    ticker: _Ticker,
+) -> tuple[int, FloatArray, int]:
+    """Reference minimising the summed per-sample distance; (D, D) distances; cells."""
+    D = len(signals)
+    pairs = list(combinations(range(D), 2))
+
+    def job(p: tuple[int, int]) -> float:
+        i, j = p
+        d = pair_distance(signals[i], signals[j], bl[i], bl[j], band=band)
+        return d / np.sqrt(len(signals[i]) + len(signals[j]))
+
+    pair_d = np.zeros((D, D))
+    cells = 0
+    for (i, j), v in zip(pairs, pool.map(job, pairs), strict=True):
+        pair_d[i, j] = pair_d[j, i] = v
+        cells += _cells(len(signals[i]), len(signals[j]), bl[i], bl[j])
+        ticker.tick()
+    return int(np.argmin(pair_d.sum(axis=1))), pair_d, cells
+
+
 def align(
     signals: Sequence[FloatArray],
     bounds: Sequence[NDArray[np.int64]] | None = None,
@@ -121,69 +173,44 @@ def align(
         reference: reference index, or None for the medoid.
         band: Sakoe-Chiba half-width per phase [samples], None for none.
         workers: threads (None: CPU count).
-        progress: called with the completed fraction 0..1.
+        progress: called with the completed fraction 0..1 (from this thread).
 
     Raises:
-        InvalidConfig: ``reference`` out of range or bounds of the wrong count.
+        InvalidConfig: ``reference`` out of range, or bounds that do not
+            describe the same number of non-empty phases for every demonstration.
     """
     D = len(signals)
     bl: list[Bounds] = [None] * D if bounds is None else list(bounds)
-    if len(bl) != D:
-        raise InvalidConfig(f"got {len(bl)} phase bounds for {D} demonstrations")
+    _check_bounds(signals, bl)
     if reference is not None and not 0 <= reference < D:
         raise InvalidConfig(f"reference must be an index in 0..{D - 1} or None, got {reference}")
-    pairs = list(combinations(range(D), 2)) if reference is None else []
-    todo = len(pairs) + D - 1
-    done = [0]
-
-    def tick() -> None:
-        done[0] += 1
-        if progress is not None:
-            progress(done[0] / todo)
-
-    def dist_job(p: tuple[int, int]) -> float:
-        i, j = p
-        d = pair_distance(signals[i], signals[j], bl[i], bl[j], band=band)
-        return d / np.sqrt(len(signals[i]) + len(signals[j]))
-
-    nthreads = workers or os.cpu_count() or 1
+    ticker = _Ticker((D * (D - 1) // 2 if reference is None else 0) + D - 1, progress)
     cells = 0
     pair_d: FloatArray | None = None
-    with ThreadPoolExecutor(max_workers=nthreads) as pool:
+    with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
         if reference is None:
-            pair_d = np.zeros((D, D))
-            for (i, j), v in zip(pairs, pool.map(dist_job, pairs), strict=True):
-                pair_d[i, j] = pair_d[j, i] = v
-                tick()
-                cells += _cells(len(signals[i]), len(signals[j]), bl[i], bl[j])
-            reference = int(np.argmin(pair_d.sum(axis=1)))
+            reference, pair_d, cells = _medoid(signals, bl, band, pool, ticker)
         ref = reference
         others = [d for d in range(D) if d != ref]
 
-        def path_job(d: int) -> tuple[NDArray[np.int64], float]:
+        def job(d: int) -> tuple[NDArray[np.int64], float]:
             return pair_path(signals[ref], signals[d], bl[ref], bl[d], band=band)
 
         results: dict[int, tuple[NDArray[np.int64], float]] = {}
-        for d, res in zip(others, pool.map(path_job, others), strict=True):
+        for d, res in zip(others, pool.map(job, others), strict=True):
             results[d] = res
-            tick()  # progress is reported from the calling thread only
+            ticker.tick()
     n_ref = len(signals[ref])
-    paths: list[NDArray[np.int64]] = []
-    distances = np.zeros(D)
-    normalised = np.zeros(D)
-    for d in range(D):
-        if d == ref:
-            paths.append(np.repeat(np.arange(n_ref, dtype=np.int64)[:, None], 2, axis=1))
-            continue
-        paths.append(results[d][0])
-        distances[d] = results[d][1]
-        normalised[d] = results[d][1] / np.sqrt(n_ref + len(signals[d]))
-        cells += _cells(n_ref, len(signals[d]), bl[ref], bl[d])
+    identity = np.repeat(np.arange(n_ref, dtype=np.int64)[:, None], 2, axis=1)
+    paths = [identity if d == ref else results[d][0] for d in range(D)]
+    distances = np.array([0.0 if d == ref else results[d][1] for d in range(D)])
+    lengths = np.array([n_ref + len(s) for s in signals], dtype=np.float64)
+    cells += sum(_cells(n_ref, len(signals[d]), bl[ref], bl[d]) for d in others)
     return Alignment(
         reference=ref,
         paths=paths,
         distances=distances,
-        normalised=normalised,
+        normalised=distances / np.sqrt(lengths),
         pair_distances=pair_d,
         cells=cells,
     )
