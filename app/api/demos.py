@@ -1,0 +1,210 @@
+"""Demonstrations: list, read, delete, import, export, and scripted synthesis."""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from typing import Annotated, Any, Literal
+
+from fastapi import APIRouter, Query, Request, status
+from fastapi.concurrency import run_in_threadpool
+from fastapi.responses import JSONResponse, Response
+
+from app.api import demo_formats
+from app.api.context import Studio, StudioDep
+from app.errors import Conflict, PayloadTooLarge, UnsupportedMediaType
+from app.jobs import worker_cell
+from app.schemas import SESSION_DEFAULT, DemoOut, JobOut, SynthesizeIn
+from sim.demonstration import Demonstration
+
+router = APIRouter(prefix="/api/demos", tags=["demonstrations"])
+
+#: Largest demonstration upload [bytes].
+MAX_UPLOAD = 64 * 1024 * 1024
+_NPZ_TYPES = ("application/octet-stream", "application/x-npz", "application/zip")
+_IMPORT_BODY = {
+    "requestBody": {
+        "required": True,
+        "description": "a demonstration as exported by GET /api/demos/{id}/data: JSON "
+        "(application/json), CSV (text/csv) or the .npz of `lfd-studio demo synth` "
+        "(application/octet-stream)",
+        "content": {
+            "application/json": {"schema": {"type": "object"}},
+            "text/csv": {"schema": {"type": "string"}},
+            "application/octet-stream": {"schema": {"type": "string", "format": "binary"}},
+        },
+    }
+}
+
+
+def _session_filter(st: Studio, session: str | None) -> int | None:
+    return None if session is None else st.session_id(session)
+
+
+@router.get("", response_model=list[DemoOut], summary="Demonstrations, oldest first")
+def list_demos(
+    st: StudioDep,
+    session: Annotated[str | None, Query(description="only this session (by name)")] = None,
+    status: Annotated[
+        Literal["recording", "complete", "incomplete"] | None, Query(description="only this status")
+    ] = None,
+) -> list[dict[str, Any]]:
+    return st.store.demonstrations.list(_session_filter(st, session), status=status)
+
+
+@router.post(
+    "",
+    status_code=status.HTTP_201_CREATED,
+    response_model=DemoOut,
+    summary="Import a demonstration (JSON, CSV or NPZ)",
+    openapi_extra=_IMPORT_BODY,
+)
+async def import_demo(
+    request: Request,
+    st: StudioDep,
+    session: Annotated[str, Query(description="session name")] = SESSION_DEFAULT,
+    name: Annotated[str | None, Query(min_length=1, max_length=100)] = None,
+) -> dict[str, Any]:
+    """The body's ``Content-Type`` says the format; 413 above 64 MiB, 415 for another type,
+    422 when the arrays are malformed (shapes, NaN, non-increasing time)."""
+    kind = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if kind not in ("application/json", "text/csv", *_NPZ_TYPES):
+        raise UnsupportedMediaType(
+            f"Content-Type {kind or '(none)'!r} is not a demonstration format; use "
+            "application/json, text/csv or application/octet-stream (.npz)"
+        )
+    data = await _read_limited(request, MAX_UPLOAD)
+
+    def parse_and_store() -> dict[str, Any]:
+        session_id = st.session_id(session)
+        if kind == "application/json":
+            demo = demo_formats.parse_json_bytes(data)
+        elif kind == "text/csv":
+            demo = demo_formats.from_csv(data.decode("utf-8", errors="replace"))
+        else:
+            demo = demo_formats.from_npz(data)
+        demo_id = st.store.demonstrations.add(session_id, demo, name=name)
+        return st.store.demonstrations.info(demo_id)
+
+    return await run_in_threadpool(parse_and_store)
+
+
+async def _read_limited(request: Request, limit: int) -> bytes:
+    declared = request.headers.get("content-length")
+    if declared is not None and declared.isdigit() and int(declared) > limit:
+        raise PayloadTooLarge(f"the body has {int(declared)} bytes; at most {limit} are accepted")
+    chunks, size = [], 0
+    async for chunk in request.stream():
+        size += len(chunk)
+        if size > limit:
+            raise PayloadTooLarge(f"the body is larger than {limit} bytes, the most accepted")
+        chunks.append(chunk)
+    return b"".join(chunks)
+
+
+@router.post(
+    "/synthesize",
+    status_code=status.HTTP_202_ACCEPTED,
+    response_model=JobOut,
+    summary="Synthesise scripted demonstrations in the background",
+)
+def synthesize_demos(body: SynthesizeIn, st: StudioDep) -> dict[str, Any]:
+    """The scripted human-like demonstrator drives the same haptic path as a person,
+    headless in a worker's own cell (not the live one). Poll ``GET /api/jobs/{id}``;
+    its result lists the new demonstration ids."""
+    session_id = st.session_id(body.session)
+    job = st.jobs.submit(
+        "synth",
+        lambda job: synthesize_into(
+            st,
+            session_id,
+            body.count,
+            body.seed,
+            body.rate_hz,
+            report=job.report,
+            stop=job.stop_event,
+        ),
+        ref={"session_id": session_id, "count": body.count, "seed": body.seed},
+    )
+    return job.as_dict()
+
+
+def synthesize_into(
+    st: Studio,
+    session_id: int,
+    count: int,
+    seed: int,
+    rate: float,
+    *,
+    report: Callable[[float, str], None],
+    stop: threading.Event,
+) -> dict[str, Any]:
+    """Record ``count`` scripted demonstrations (seeds ``seed``...) into a session in
+    this worker's own cell, each stored in one transaction as soon as it is recorded."""
+    from sim.demonstrator import synthesize
+
+    cell = worker_cell()
+    ids: list[int] = []
+    report(0.0, f"0 of {count}")
+    for i in range(count):
+        if stop.is_set():
+            break
+        demo = synthesize(cell, seed + i, rate)
+        ids.append(st.store.demonstrations.add(session_id, demo, name=f"scripted seed {seed + i}"))
+        report((i + 1) / count, f"{i + 1} of {count}")
+    return {"session_id": session_id, "demo_ids": ids}
+
+
+@router.get("/{demo_id}", response_model=DemoOut, summary="One demonstration's summary")
+def get_demo(demo_id: int, st: StudioDep) -> dict[str, Any]:
+    return st.store.demonstrations.info(demo_id)
+
+
+@router.delete(
+    "/{demo_id}", status_code=status.HTTP_204_NO_CONTENT, summary="Delete a demonstration"
+)
+def delete_demo(demo_id: int, st: StudioDep) -> Response:
+    """409 while it is being recorded. Models learned from it keep their own arrays."""
+    with st.control:
+        if st.sim.recording_id == demo_id:
+            raise Conflict(
+                f"demonstration {demo_id} is being recorded; POST /api/recordings/stop first"
+            )
+        st.store.demonstrations.delete(demo_id)
+    return Response(status_code=status.HTTP_204_NO_CONTENT)
+
+
+@router.get(
+    "/{demo_id}/data",
+    summary="Export a demonstration's arrays (csv, npz or json)",
+    responses={200: {"content": {"text/csv": {}, "application/octet-stream": {}}}},
+)
+def export_demo(
+    demo_id: int,
+    st: StudioDep,
+    format: Annotated[  # noqa: A002 - the query parameter's public name
+        Literal["csv", "npz", "json"], Query(description="file format")
+    ] = "json",
+) -> Response:
+    """Arrays in SI units (t [s], position [m], orientation wxyz, force [N], torque [N m],
+    handle [m], fixture [m], depth [m], latch 0/1) plus the metadata; re-import with
+    ``POST /api/demos`` (NPZ and JSON exactly, CSV to the printed digits)."""
+    info, demo = st.store.demonstrations.get(demo_id)
+    return _export(info, demo, format)
+
+
+def _export(info: dict[str, Any], demo: Demonstration, fmt: str) -> Response:
+    stem = f"demo_{info['id']:04d}"
+    if fmt == "npz":
+        return Response(
+            demo.to_npz_bytes(),
+            media_type="application/octet-stream",
+            headers={"Content-Disposition": f'attachment; filename="{stem}.npz"'},
+        )
+    if fmt == "csv":
+        return Response(
+            demo_formats.to_csv(demo),
+            media_type="text/csv",
+            headers={"Content-Disposition": f'attachment; filename="{stem}.csv"'},
+        )
+    return JSONResponse(demo_formats.to_json(demo))

@@ -1,0 +1,125 @@
+"""``lfd-studio serve``: the studio in one process (REST API, live simulation, 3-D view).
+
+Opens the store first (a store that cannot be opened is one readable line and
+exit code 2), binds the API port, then runs uvicorn with the app of
+:func:`app.server.create_app`; Ctrl-C or SIGTERM stop it cleanly (an
+executing run ends ``stopped``, an open recording is kept, every queued write
+lands). Port 0 picks a free port; the URLs printed are the real ones.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import signal
+import socket
+import sys
+
+from app.server import TOKEN_ENV, Settings, create_app
+from app.store import Store, StoreError, resolve_data_dir
+
+
+def _fail(message: str) -> int:
+    print(f"lfd-studio: error: {message}", file=sys.stderr, flush=True)
+    return 2
+
+
+def _bind(host: str, port: int) -> socket.socket:
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    sock = socket.socket(family, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        sock.bind((host, port))
+        sock.listen(128)
+    except OSError:
+        sock.close()
+        raise
+    sock.set_inheritable(True)
+    return sock
+
+
+def _announce(st: object, data_dir: object) -> None:
+    from app.api.context import Studio
+
+    assert isinstance(st, Studio)
+    rec = st.store.recovery
+    lines = [
+        f"LfD Studio is running (store: {st.store.path})",
+        f"  studio:   {st.api_url}",
+        f"  API docs: {st.api_url}docs",
+        f"  3D view:  {st.viser_url or '(off)'}",
+    ]
+    if rec:
+        lines.append(
+            f"  recovered after a crash: {len(rec.demonstrations)} recording(s) kept as "
+            f"incomplete demonstrations, {len(rec.models)} model(s) and {len(rec.runs)} "
+            "run(s) marked interrupted"
+        )
+    if st.sample.status == "pending":
+        lines.append("  first start: synthesising the 'sample' session (6 demonstrations)")
+    lines.append("Press Ctrl-C to stop.")
+    print("\n".join(lines), flush=True)
+
+
+def main(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    data_dir = resolve_data_dir(args.data)
+    token = args.token or os.environ.get(TOKEN_ENV) or None
+    settings = Settings(
+        data_dir=data_dir,
+        host=args.host,
+        port=args.port,
+        viser_port=args.viser_port,
+        lite=bool(args.lite),
+        token=token,
+    )
+    if not settings.loopback and token is None:
+        return _fail(
+            f"binding {args.host} (not loopback) needs a token: pass --token or set {TOKEN_ENV}"
+        )
+    for name, port in (("--port", args.port), ("--viser-port", args.viser_port)):
+        if not 0 <= port <= 65535:
+            return _fail(f"{name} must be within [0, 65535], got {port}")
+    try:
+        store = Store.open(data_dir)
+    except StoreError as exc:
+        return _fail(str(exc))
+    try:
+        sock = _bind(args.host, args.port)
+    except OSError as exc:
+        store.close()
+        return _fail(f"cannot listen on {args.host}:{args.port}: {exc.strerror or exc}")
+    app = create_app(settings, store=store)
+    app.state.port = sock.getsockname()[1]
+    app.state.on_ready = lambda st: _announce(st, data_dir)
+    config = uvicorn.Config(
+        app,
+        log_level="warning",
+        access_log=False,
+        lifespan="on",
+        timeout_graceful_shutdown=10,
+    )
+    server = uvicorn.Server(config)
+    # uvicorn handles SIGINT/SIGTERM itself (graceful shutdown) and then re-raises the
+    # signal to the handler that was installed before it: ours just notes it, so a clean
+    # shutdown ends with exit code 0.
+    caught: list[int] = []
+    previous = {
+        sig: signal.signal(sig, lambda s, _f: caught.append(s))
+        for sig in (signal.SIGINT, signal.SIGTERM)
+    }
+    try:
+        server.run(sockets=[sock])
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        sock.close()
+        if not store.closed:
+            store.close()
+    if not server.started:
+        return _fail("the studio did not start (see the messages above)")
+    print("LfD Studio stopped.", flush=True)
+    return 0

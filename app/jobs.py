@@ -1,0 +1,259 @@
+"""Background work: the store writer and bounded worker lanes with progress.
+
+* :class:`StoreWriter`: one thread that performs store writes in the order
+  they were submitted. The simulation thread hands it recording chunks and run
+  events (``submit`` never blocks), so an fsync never stalls real time, and a
+  recording's ``finish`` always lands after its last chunk.
+* :class:`Jobs`: named lanes ("learn", "synth", "run", "experiment"), each a
+  small thread pool with a bounded queue; a lane that is full answers
+  :class:`~app.errors.Conflict`. Every :class:`Job` carries a stage and a
+  progress fraction that the API reports while it works.
+
+Worker threads that need a simulated cell (headless runs, synthesis, dry
+runs) use :func:`worker_cell`: one :class:`~sim.cell.Cell` per thread, never
+the live one.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import queue
+import threading
+import time
+from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass, field
+from typing import Any
+
+from app.errors import Conflict, ServiceUnavailable
+
+log = logging.getLogger("lfd_studio.jobs")
+
+__all__ = ["Job", "Jobs", "StoreWriter", "worker_cell"]
+
+_local = threading.local()
+
+
+def worker_cell() -> Any:
+    """This worker thread's own cell (built on first use, reset by its users)."""
+    cell = getattr(_local, "cell", None)
+    if cell is None:
+        from sim import Cell
+
+        cell = Cell()
+        _local.cell = cell
+    return cell
+
+
+class StoreWriter:
+    """Runs submitted store writes one after another on a single thread."""
+
+    def __init__(self) -> None:
+        self._queue: queue.SimpleQueue[tuple[Callable[..., Any], tuple[Any, ...], Future[Any]]] = (
+            queue.SimpleQueue()
+        )
+        self._closed = False
+        self.errors = 0
+        self.last_error: str | None = None
+        self._thread = threading.Thread(target=self._run, name="lfd-store-writer", daemon=True)
+        self._thread.start()
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Future[Any]:
+        """Queue ``fn(*args)``; returns its future at once (never blocks)."""
+        fut: Future[Any] = Future()
+        if self._closed:
+            fut.set_exception(ServiceUnavailable("the studio is shutting down; nothing is written"))
+            return fut
+        self._queue.put((fn, args, fut))
+        return fut
+
+    def call(self, fn: Callable[..., Any], *args: Any, timeout: float = 30.0) -> Any:
+        """Queue ``fn(*args)`` behind every earlier write and wait for its result."""
+        return self.submit(fn, *args).result(timeout)
+
+    def _run(self) -> None:
+        while True:
+            fn, args, fut = self._queue.get()
+            if fn is _STOP:
+                fut.set_result(None)
+                return
+            try:
+                fut.set_result(fn(*args))
+            except BaseException as exc:  # noqa: BLE001 - reported through the future
+                self.errors += 1
+                self.last_error = f"{type(exc).__name__}: {exc}"
+                log.warning("store write %s failed: %s", getattr(fn, "__name__", fn), exc)
+                fut.set_exception(exc)
+
+    def close(self, timeout: float = 30.0) -> None:
+        """Perform every queued write, then stop the thread. Idempotent."""
+        if self._closed:
+            return
+        fut: Future[Any] = Future()
+        self._queue.put((_STOP, (), fut))
+        self._closed = True
+        self._thread.join(timeout)
+
+
+def _STOP() -> None:  # noqa: N802 - sentinel
+    """Sentinel telling the writer thread to stop."""
+
+
+@dataclass(eq=False)
+class Job:
+    """One unit of background work and what the API reports about it.
+
+    Attributes:
+        id: unique within this server process.
+        kind: the lane ("learn", "synth", "run", "experiment").
+        status: "queued", "running", "done", "failed" or "cancelled".
+        stage: free text of the current stage; progress: 0 to 1.
+        result: JSON-ready result once done; error: the message once failed.
+        ref: what the job works on, e.g. {"model_id": 3}.
+    """
+
+    id: int
+    kind: str
+    ref: dict[str, Any] = field(default_factory=dict)
+    status: str = "queued"
+    stage: str = ""
+    progress: float = 0.0
+    result: Any = None
+    error: str | None = None
+    error_code: str | None = None
+    created: float = field(default_factory=time.time)
+    started: float | None = None
+    finished: float | None = None
+    stop_event: threading.Event = field(default_factory=threading.Event)
+    future: Future[Any] | None = None
+
+    def report(self, fraction: float, stage: str | None = None) -> None:
+        """Progress from the worker (thread-safe: plain attribute writes)."""
+        self.progress = min(1.0, max(0.0, float(fraction)))
+        if stage is not None:
+            self.stage = stage
+
+    @property
+    def active(self) -> bool:
+        return self.status in ("queued", "running")
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "id": self.id,
+            "kind": self.kind,
+            "ref": self.ref,
+            "status": self.status,
+            "stage": self.stage,
+            "progress": round(self.progress, 4),
+            "result": self.result,
+            "error": self.error,
+            "error_code": self.error_code,
+            "created": self.created,
+            "started": self.started,
+            "finished": self.finished,
+        }
+
+
+#: Lanes: worker threads and how many jobs may wait behind them.
+LANES: dict[str, tuple[int, int]] = {
+    "learn": (1, 4),
+    "synth": (1, 4),
+    "run": (1, 1),
+    "experiment": (1, 1),
+}
+
+
+class Jobs:
+    """Bounded background lanes; see the module docstring."""
+
+    def __init__(self, lanes: dict[str, tuple[int, int]] | None = None) -> None:
+        self._lanes = dict(lanes or LANES)
+        self._pools = {
+            name: ThreadPoolExecutor(max_workers=workers, thread_name_prefix=f"lfd-{name}")
+            for name, (workers, _) in self._lanes.items()
+        }
+        self._jobs: dict[int, Job] = {}
+        self._ids = itertools.count(1)
+        self._lock = threading.Lock()
+        self._closed = False
+
+    def submit(
+        self, kind: str, fn: Callable[[Job], Any], *, ref: dict[str, Any] | None = None
+    ) -> Job:
+        """Run ``fn(job)`` in lane ``kind``; its return value becomes ``job.result``.
+
+        Raises:
+            Conflict: the lane already has as many jobs as it can hold.
+            ServiceUnavailable: the studio is shutting down.
+        """
+        workers, waiting = self._lanes[kind]
+        with self._lock:
+            if self._closed:
+                raise ServiceUnavailable("the studio is shutting down; no new background work")
+            busy = [j for j in self._jobs.values() if j.kind == kind and j.active]
+            if len(busy) >= workers + waiting:
+                raise Conflict(
+                    f"the {kind} lane is full ({len(busy)} job(s) queued or running, at most "
+                    f"{workers + waiting}); wait for job {busy[0].id} to finish"
+                )
+            job = Job(id=next(self._ids), kind=kind, ref=dict(ref or {}))
+            self._jobs[job.id] = job
+            job.future = self._pools[kind].submit(self._run, job, fn)
+        return job
+
+    def has_room(self, kind: str) -> bool:
+        """Whether :meth:`submit` would accept a job in lane ``kind`` now."""
+        workers, waiting = self._lanes[kind]
+        with self._lock:
+            busy = sum(1 for j in self._jobs.values() if j.kind == kind and j.active)
+        return not self._closed and busy < workers + waiting
+
+    def _run(self, job: Job, fn: Callable[[Job], Any]) -> Any:
+        if job.stop_event.is_set():
+            job.status, job.finished = "cancelled", time.time()
+            return None
+        job.status, job.started = "running", time.time()
+        try:
+            job.result = fn(job)
+        except BaseException as exc:
+            from app.errors import error_response
+
+            _, job.error_code, job.error = error_response(exc)
+            job.status, job.finished = "failed", time.time()
+            if job.error_code == "internal_error":
+                log.error("%s job %d failed", job.kind, job.id, exc_info=exc)
+            raise
+        job.progress, job.status, job.finished = 1.0, "done", time.time()
+        return job.result
+
+    def get(self, job_id: int) -> Job | None:
+        return self._jobs.get(job_id)
+
+    def list(self, kind: str | None = None) -> list[Job]:
+        with self._lock:
+            return [j for j in self._jobs.values() if kind is None or j.kind == kind]
+
+    def find(self, kind: str, **ref: Any) -> Job | None:
+        """The newest job of ``kind`` whose ``ref`` has the given items."""
+        for job in reversed(self.list(kind)):
+            if all(job.ref.get(k) == v for k, v in ref.items()):
+                return job
+        return None
+
+    def shutdown(self, timeout: float = 30.0) -> None:
+        """Ask every job to stop, cancel queued ones, wait for running ones (bounded)."""
+        with self._lock:
+            self._closed = True
+            jobs = list(self._jobs.values())
+        for job in jobs:
+            job.stop_event.set()
+        deadline = time.monotonic() + timeout
+        for pool in self._pools.values():
+            pool.shutdown(wait=False, cancel_futures=True)
+        for job in jobs:
+            if job.future is not None and not job.future.done():
+                try:
+                    job.future.result(max(0.0, deadline - time.monotonic()))
+                except BaseException:  # noqa: BLE001, S110 - already recorded on the job
+                    pass

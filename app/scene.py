@@ -1,0 +1,113 @@
+"""The studio's 3-D view: the live cell in viser (a view only, fed from the simulation thread).
+
+:class:`StudioScene` builds the cell's geometry once with mjviser's
+``ViserMujocoScene`` (camera tracking off: the cell is fixed in the room) and
+sets a starting camera that looks at the jack. The simulation thread calls
+:meth:`StudioScene.offer` at 30 Hz, which only copies the body poses (a few
+microseconds); the scene's own thread then pushes the newest poses with
+``update_from_mjdata`` from its private ``MjData`` copy (superseded frames are
+dropped, never queued). ``update_time`` measures that push per frame. The
+browser issue adds the gizmo, the force arrow, the reference tube and the GUI.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+
+import mujoco
+import numpy as np
+import viser
+
+from app.simthread import Timings
+
+log = logging.getLogger("lfd_studio.scene")
+
+__all__ = ["StudioScene", "start_viser"]
+
+
+def start_viser(host: str, port: int) -> viser.ViserServer:
+    """A viser server on ``host:port`` (``port`` 0: any free port; a taken port makes
+    viser move to the next free one, so read the real one with ``get_port()``)."""
+    return viser.ViserServer(host=host, port=port, label="LfD Studio", verbose=False)
+
+
+class StudioScene:
+    """The live cell in a viser server.
+
+    Args:
+        server: the viser server (created and stopped by the studio's lifespan).
+        model: the live cell's ``MjModel`` (read only).
+        focus: (3,) point the starting camera looks at (the jack's mouth) [m].
+        lite: light rendering for software WebGL: no shadows, no environment map.
+    """
+
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        model: mujoco.MjModel,
+        *,
+        focus: np.ndarray | None = None,
+        lite: bool = False,
+    ) -> None:
+        from mjviser import ViserMujocoScene
+
+        self.server = server
+        self._scene = ViserMujocoScene(server, model, num_envs=1)
+        self._scene.camera_tracking_enabled = False
+        if lite:
+            server.scene.configure_environment_map(None)
+            server.scene.configure_default_lights(True, cast_shadow=False)
+        target = np.zeros(3) if focus is None else np.asarray(focus, dtype=float)
+        server.initial_camera.look_at = tuple(target.tolist())
+        server.initial_camera.position = tuple((target + [0.55, -0.45, 0.35]).tolist())
+        self._data = mujoco.MjData(model)  # this thread's copy, the one mjviser reads
+        self._pending: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None
+        self._cond = threading.Condition()
+        self._stopping = False
+        self.frames = 0
+        self.dropped = 0
+        self.update_time = Timings()
+        self._thread = threading.Thread(target=self._loop, name="lfd-scene", daemon=True)
+        self._thread.start()
+
+    def offer(self, data: mujoco.MjData) -> None:
+        """Copy the body poses of ``data`` for the next frame (called by the simulation
+        thread; a frame not pushed yet is replaced)."""
+        frame = (data.xpos.copy(), data.xmat.copy(), data.qpos.copy(), float(data.time))
+        with self._cond:
+            if self._pending is not None:
+                self.dropped += 1
+            self._pending = frame
+            self._cond.notify()
+
+    def _loop(self) -> None:
+        while True:
+            with self._cond:
+                while self._pending is None and not self._stopping:
+                    self._cond.wait()
+                if self._stopping:
+                    return
+                xpos, xmat, qpos, t = self._pending  # type: ignore[misc]
+                self._pending = None
+            d = self._data
+            d.xpos[:], d.xmat[:], d.qpos[:], d.time = xpos, xmat, qpos, t
+            t0 = time.perf_counter()
+            try:
+                self._scene.update_from_mjdata(d)
+            except Exception:  # noqa: BLE001 - a view problem must not end the view
+                log.exception("scene update failed")
+            self.update_time.add(time.perf_counter() - t0)
+            self.frames += 1
+
+    def stop(self) -> None:
+        """Stop the push thread (the viser server is stopped by its owner)."""
+        with self._cond:
+            self._stopping = True
+            self._cond.notify()
+        self._thread.join(5.0)
+
+    @property
+    def port(self) -> int:
+        return int(self.server.get_port())

@@ -1,0 +1,196 @@
+"""Fixtures for the studio API tests: real ``lfd-studio serve`` processes and an in-process app.
+
+* :class:`ServerProcess` runs ``python -m app.cli serve --port 0 --viser-port 0
+  --data DIR`` as a subprocess (its own session, output in a log file), reads
+  the real URLs it prints, polls ``/api/health`` until it answers, and stops it
+  with SIGTERM (then SIGKILL) or kills it with SIGKILL on purpose.
+* ``inproc`` is one app for the whole test session, run with its lifespan
+  through Starlette's test client (real simulation thread, real viser on an
+  ephemeral port, real SQLite in a temporary folder), for the fast tests.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import httpx
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+_URL = re.compile(r"studio:\s+(http://\S+?)/?\s*$", re.M)
+_VISER = re.compile(r"3D view:\s+(http://\S+?)/?\s*$", re.M)
+
+
+class ServerProcess:
+    """One ``lfd-studio serve`` subprocess on free ports with its own data folder."""
+
+    def __init__(self, data_dir: Path, log_path: Path, *, sample: bool = False) -> None:
+        self.data_dir = data_dir
+        self.log_path = log_path
+        self.sample = sample
+        self.proc: subprocess.Popen[bytes] | None = None
+        self.url = ""
+        self.viser_url = ""
+        self.client: httpx.Client | None = None
+
+    def start(self, timeout: float = 90.0) -> ServerProcess:
+        env = {
+            **os.environ,
+            "LFD_STUDIO_SAMPLE": "1" if self.sample else "0",
+            "PYTHONUNBUFFERED": "1",
+        }
+        env.pop("LFD_STUDIO_DATA", None)
+        offset = self.log_path.stat().st_size if self.log_path.exists() else 0
+        with self.log_path.open("ab") as log:
+            self.proc = subprocess.Popen(
+                [sys.executable, "-m", "app.cli", "serve", "--port", "0", "--viser-port", "0"]
+                + ["--data", str(self.data_dir)],
+                cwd=REPO,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                env=env,
+                start_new_session=True,
+            )
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            text = self.log_path.read_bytes()[offset:].decode(errors="replace")
+            found = _URL.search(text)
+            if found:
+                self.url = found.group(1)
+                viser = _VISER.search(text)
+                self.viser_url = viser.group(1) if viser else ""
+                break
+            if self.proc.poll() is not None:
+                raise RuntimeError(f"the server exited with {self.proc.returncode}:\n{text}")
+            time.sleep(0.1)
+        else:
+            self.kill()
+            raise RuntimeError(f"the server did not print its URL within {timeout} s")
+        self.client = httpx.Client(base_url=self.url, timeout=60.0)
+        while time.monotonic() < deadline:
+            try:
+                if self.client.get("/api/health").status_code == 200:
+                    return self
+            except httpx.TransportError:
+                pass
+            time.sleep(0.1)
+        raise RuntimeError("the server did not answer /api/health")
+
+    @property
+    def http(self) -> httpx.Client:
+        assert self.client is not None, "start() the server first"
+        return self.client
+
+    def _close_client(self) -> None:
+        if self.client is not None:
+            self.client.close()
+            self.client = None
+
+    def terminate(self, timeout: float = 30.0) -> int:
+        """SIGTERM, then SIGKILL after ``timeout``; returns the exit code."""
+        self._close_client()
+        if self.proc is None:
+            return 0
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(10)
+        code = int(self.proc.returncode)
+        self.proc = None
+        return code
+
+    def kill(self) -> None:
+        """SIGKILL: the process dies at once, mid-whatever."""
+        self._close_client()
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait(10)
+        self.proc = None
+
+    def log(self) -> str:
+        return self.log_path.read_text(errors="replace") if self.log_path.exists() else ""
+
+
+@pytest.fixture
+def server(tmp_path: Path) -> Iterator[Callable[..., ServerProcess]]:
+    """Factory: ``server(data_dir=None, sample=False)`` starts a real server process;
+    every one started is stopped at teardown."""
+    started: list[ServerProcess] = []
+
+    def start(data_dir: Path | None = None, *, sample: bool = False) -> ServerProcess:
+        data = data_dir or tmp_path / "data"
+        proc = ServerProcess(data, tmp_path / f"server{len(started)}.log", sample=sample)
+        started.append(proc)
+        return proc.start()
+
+    yield start
+    for proc in started:
+        proc.terminate()
+
+
+def wait_for(
+    fn: Callable[[], Any], pred: Callable[[Any], bool], timeout: float = 60.0, period=0.2
+) -> Any:
+    """Poll ``fn()`` until ``pred(value)``; returns the value (fails the test on timeout)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        value = fn()
+        if pred(value):
+            return value
+        if time.monotonic() > deadline:
+            pytest.fail(f"timed out after {timeout} s; last value: {value!r}"[:2000])
+        time.sleep(period)
+
+
+def wait_job(http: Any, job_id: int, timeout: float = 120.0) -> dict[str, Any]:
+    job = wait_for(
+        lambda: http.get(f"/api/jobs/{job_id}").json(),
+        lambda j: j["status"] not in ("queued", "running"),
+        timeout,
+    )
+    assert job["status"] == "done", job
+    return job
+
+
+def wait_run(http: Any, run_id: int, timeout: float = 120.0) -> dict[str, Any]:
+    return wait_for(
+        lambda: http.get(f"/api/runs/{run_id}", params={"traces": "false"}).json(),
+        lambda r: not r["active"],
+        timeout,
+        period=0.3,
+    )
+
+
+@pytest.fixture(scope="session")
+def inproc(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Any, Any]]:
+    """``(client, studio)`` of one in-process app for the whole session (sample off)."""
+    from fastapi.testclient import TestClient
+
+    from app.server import Settings, create_app
+
+    data = tmp_path_factory.mktemp("inproc")
+    app = create_app(Settings(data_dir=data, port=0, viser_port=0, sample=False))
+    with TestClient(app, raise_server_exceptions=False) as client:
+        yield client, app.state.studio
+
+
+@pytest.fixture(scope="session")
+def trained(inproc: tuple[Any, Any]) -> dict[str, Any]:
+    """Two scripted demonstrations and a model learned from them, in the in-process app."""
+    client, _ = inproc
+    job = client.post("/api/demos/synthesize", json={"count": 2, "seed": 10}).json()
+    demo_ids = wait_job(client, job["id"])["result"]["demo_ids"]
+    r = client.post("/api/models", json={"demo_ids": demo_ids, "clusters": 6, "components": 8})
+    assert r.status_code == 201, r.text
+    return {"demo_ids": demo_ids, "model_id": r.json()["id"]}

@@ -1,0 +1,78 @@
+"""SIGKILL: a server killed mid-recording or mid-run restarts with nothing lost or left dangling.
+
+A recording streams a chunk to the store every 0.5 s: after the kill the
+next start assembles the chunks into a demonstration marked incomplete
+(``recovered``). A run executing when the process dies is marked
+``interrupted`` (with an event saying so) at the next start.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from tests.app.conftest import wait_for, wait_job
+
+
+def test_sigkill_during_recording_keeps_the_partial_demonstration(server):
+    srv = server()
+    http = srv.http
+    demo_id = http.post("/api/recordings/start", json={"rate_hz": 100}).json()["id"]
+    http.post("/api/teach/grab")
+    for k in range(40):  # ~1.6 s of teaching: at least three 0.5 s chunks reach the store
+        http.post("/api/teach/move", json={"handle": [0.0005 * k, 0.0, -0.0005 * k]})
+        time.sleep(0.04)
+    recording = http.get("/api/state").json()["recording"]
+    assert recording["demo_id"] == demo_id and recording["samples"] > 100
+    srv.kill()
+
+    srv2 = server(srv.data_dir)
+    http2 = srv2.http
+    health = http2.get("/api/health").json()
+    assert health["store"]["recovered"]["demonstrations"] == [demo_id]
+    demo = http2.get(f"/api/demos/{demo_id}").json()
+    assert demo["status"] == "incomplete" and demo["recovered"] and not demo["complete"]
+    assert demo["samples"] >= 100  # the chunks written before the kill
+    data = http2.get(f"/api/demos/{demo_id}/data", params={"format": "json"}).json()
+    t = np.array(data["arrays"]["t"])
+    assert t.shape[0] == demo["samples"] and np.all(np.diff(t) > 0)
+    assert data["metadata"]["complete"] is False
+    # The studio is usable again at once: a new recording can start.
+    assert http2.post("/api/recordings/start", json={}).status_code == 201
+    assert http2.post("/api/recordings/stop").status_code == 200
+
+
+def test_sigkill_during_a_run_marks_it_interrupted(server):
+    srv = server()
+    http = srv.http
+    job = http.post("/api/demos/synthesize", json={"count": 2, "seed": 3}).json()
+    demo_ids = wait_job(http, job["id"])["result"]["demo_ids"]
+    model = http.post(
+        "/api/models", json={"demo_ids": demo_ids, "clusters": 6, "components": 8}
+    ).json()
+    assert model["status"] == "ready", model
+    run = http.post(
+        "/api/runs",
+        json={
+            "model_id": model["id"],
+            "disturbance": {"kind": "vibration", "amplitude_mm": 1.0, "frequency_hz": 1.0},
+        },
+    ).json()
+    wait_for(
+        lambda: http.get(f"/api/runs/{run['id']}", params={"traces": "false"}).json(),
+        lambda r: r["status"] == "running" and r["progress"] > 0.05,
+        timeout=30,
+    )
+    srv.kill()
+
+    srv2 = server(srv.data_dir)
+    http2 = srv2.http
+    assert http2.get("/api/health").json()["store"]["recovered"]["runs"] == [run["id"]]
+    after = http2.get(f"/api/runs/{run['id']}").json()
+    assert after["status"] == "interrupted" and not after["active"]
+    assert after["events"][-1]["kind"] == "interrupted"
+    assert after["events"][-1]["data"]["previous_status"] == "running"
+    # Nothing is stuck: a new run can execute now.
+    again = http2.post("/api/runs", json={"model_id": model["id"], "realtime": False})
+    assert again.status_code == 202, again.text
