@@ -55,6 +55,10 @@ class LearnConfig:
             K-means; 2 makes clusters follow the task's progress (there is one
             time feature against six position/force channels).
         method: "smmd" (phase-wise DTW) or "whole" (whole-sequence DTW).
+        gmm_init: "kmeans" (scikit-learn's seeded k-means) or "path": the
+            components start on K runs of equal path length of the mean
+            aligned position, so fast motions get as many Gaussians as slow
+            ones (the reference then follows the demonstrations more closely).
         gmm_max_samples: the GMM is fitted on at most this many aligned
             samples (a uniform stride over time), None for all.
         max_iter: EM iteration limit.
@@ -70,6 +74,7 @@ class LearnConfig:
     reg_covar: float = 1e-4
     time_weight: float = 2.0
     method: Literal["smmd", "whole"] = "smmd"
+    gmm_init: Literal["kmeans", "path"] = "kmeans"
     gmm_max_samples: int | None = 40_000
     max_iter: int = 200
     workers: int | None = None
@@ -85,6 +90,8 @@ class LearnConfig:
         _non_negative("time_weight", self.time_weight)
         if self.method not in ("smmd", "whole"):
             raise InvalidConfig(f"method must be 'smmd' or 'whole', got {self.method!r}")
+        if self.gmm_init not in ("kmeans", "path"):
+            raise InvalidConfig(f"gmm_init must be 'kmeans' or 'path', got {self.gmm_init!r}")
         _whole("gmm_max_samples", self.gmm_max_samples, 1, optional=True)
         _whole("max_iter", self.max_iter, 1)
         _whole("workers", self.workers, 1, optional=True)

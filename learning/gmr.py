@@ -68,6 +68,27 @@ class GaussianMixture:
         return int(self.weights.shape[0])
 
 
+def _init_from_labels(
+    z: FloatArray, labels: ArrayLike, k: int, reg_covar: float
+) -> dict[str, FloatArray]:
+    """scikit-learn ``weights_init``/``means_init``/``precisions_init`` from hard labels."""
+    lab = np.asarray(labels).astype(np.int64)
+    counts = np.bincount(lab, minlength=k) if lab.size else np.zeros(k, np.int64)
+    if lab.shape != (z.shape[0],) or lab.min() < 0 or lab.max() >= k or np.any(counts == 0):
+        raise InvalidConfig(
+            f"init_labels must give each of the {z.shape[0]} samples a component "
+            f"in 0..{k - 1}, every component at least once"
+        )
+    means = np.stack([z[lab == c].mean(axis=0) for c in range(k)])
+    eye = reg_covar * np.eye(z.shape[1])
+    covs = np.stack([np.atleast_2d(np.cov(z[lab == c].T, bias=True)) + eye for c in range(k)])
+    return {
+        "weights_init": counts / counts.sum(),
+        "means_init": means,
+        "precisions_init": np.linalg.inv(covs),
+    }
+
+
 def fit_gmm(
     X: ArrayLike,
     *,
@@ -75,6 +96,7 @@ def fit_gmm(
     reg_covar: float = 1e-4,
     seed: int = 0,
     max_iter: int = 200,
+    init_labels: ArrayLike | None = None,
 ) -> GaussianMixture:
     """Fit a full-covariance GMM with EM.
 
@@ -85,10 +107,12 @@ def fit_gmm(
             standardised data (variance 1 per column).
         seed: random state of the k-means initialisation.
         max_iter: EM iteration limit.
+        init_labels: (N,) initial component of every sample (each of 0..K-1
+            used); None for scikit-learn's seeded k-means initialisation.
 
     Raises:
         NotEnoughSamples: fewer samples than components.
-        InvalidConfig: non-positive ``components`` or ``reg_covar``.
+        InvalidConfig: non-positive ``components`` or ``reg_covar``, bad labels.
     """
     data = np.asarray(X, dtype=np.float64)
     if isinstance(components, bool) or int(components) != components or components < 1:
@@ -103,18 +127,22 @@ def fit_gmm(
     centre = data.mean(axis=0)
     scale = data.std(axis=0)
     scale[scale <= 0] = 1.0
-    gm: Any = _SkGMM(
+    z = (data - centre) / scale
+    init = {} if init_labels is None else _init_from_labels(z, init_labels, components, reg_covar)
+    mixture: Any = _SkGMM  # untyped: its annotations do not cover the *_init arrays
+    gm: Any = mixture(
         n_components=components,
         covariance_type="full",
         reg_covar=reg_covar,
         max_iter=max_iter,
         init_params="kmeans",
         random_state=seed,
+        **init,
     )
     # EM does many tiny 7x7 BLAS calls: threaded OpenBLAS/OpenMP only add
     # synchronisation (measured 5-10x slower on 2 cores), so use one thread.
     with threadpool_limits(limits=1):
-        gm.fit((data - centre) / scale)
+        gm.fit(z)
     means = gm.means_ * scale + centre
     covs = gm.covariances_ * scale[None, :, None] * scale[None, None, :]
     covs = 0.5 * (covs + np.transpose(covs, (0, 2, 1)))

@@ -84,17 +84,43 @@ class _Clock:
         self._t0 = now
 
 
+def _path_labels(aligned: FloatArray, k: int) -> NDArray[np.int64]:
+    """(n_ref,) component of each reference sample: k runs of equal path length.
+
+    The path is the mean aligned position curve; 10 % of the mean step is added
+    per sample so motionless phases still get their share.
+    """
+    mean = aligned[:, :, :3].mean(axis=0)
+    step = np.r_[0.0, np.linalg.norm(np.diff(mean, axis=0), axis=1)]
+    cum = np.cumsum(step + 0.1 * step.mean() + 1e-12)
+    labels = np.minimum((k * (cum - cum[0]) / (cum[-1] - cum[0] + 1e-300)).astype(np.int64), k - 1)
+    n = labels.shape[0]
+    for i in range(n):  # every component non-empty: rise by at most 1, reach k-1 at the end
+        low = k - (n - i)
+        high = 0 if i == 0 else labels[i - 1] + 1
+        labels[i] = min(max(labels[i], low), high)
+    return labels
+
+
 def _fit(t_ref: FloatArray, aligned: FloatArray, cfg: LearnConfig) -> GaussianMixture:
     """GMM over (D * n_ref, 7) ``[t, x, y, z, Fx, Fy, Fz]`` aligned samples."""
     data = np.concatenate([np.column_stack([t_ref, a]) for a in aligned])
+    labels = None
+    if cfg.gmm_init == "path" and t_ref.shape[0] >= cfg.components:
+        labels = np.tile(_path_labels(aligned, cfg.components), aligned.shape[0])
     if cfg.gmm_max_samples is not None and data.shape[0] > cfg.gmm_max_samples:
-        data = data[:: -(-data.shape[0] // cfg.gmm_max_samples)]  # uniform stride
+        stride = -(-data.shape[0] // cfg.gmm_max_samples)  # uniform stride
+        data = data[::stride]
+        labels = None if labels is None else labels[::stride]
+        if labels is not None and np.unique(labels).shape[0] < cfg.components:
+            labels = None
     return fit_gmm(
         data,
         components=cfg.components,
         reg_covar=cfg.reg_covar,
         seed=cfg.seed,
         max_iter=cfg.max_iter,
+        init_labels=labels,
     )
 
 

@@ -75,3 +75,15 @@ def test_fit_returns_si_units_and_rejects_bad_input() -> None:
         fit_gmm(X[:5], components=12)
     with pytest.raises(InvalidConfig, match="reg_covar"):
         fit_gmm(X, reg_covar=0.0)
+
+
+def test_fit_from_initial_labels() -> None:
+    rng = np.random.default_rng(4)
+    t = np.linspace(0, 3, 3000)
+    X = np.column_stack([t, np.where(t < 1.5, t, 3 - t) + rng.normal(0, 0.01, t.size)])
+    labels = (t >= 1.5).astype(int)
+    g = fit_gmm(X, components=2, init_labels=labels)
+    mean, _ = condition(g, [0.5, 2.5], covariance=False)
+    np.testing.assert_allclose(mean[:, 0], [0.5, 0.5], atol=0.02)
+    with pytest.raises(InvalidConfig, match="init_labels"):
+        fit_gmm(X, components=3, init_labels=labels)  # component 2 never used

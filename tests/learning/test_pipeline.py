@@ -166,3 +166,19 @@ def test_degenerate_demos_give_finite_results() -> None:
     for arr in model.to_arrays().values():
         assert np.all(np.isfinite(arr))
     assert np.allclose(model.position, 0.0, atol=1e-9)
+
+
+def test_path_initialised_gmm_follows_the_demos(learned: Learned) -> None:
+    """gmm_init="path" spends components where the hand moves: a closer reference."""
+    demos, model, _ = learned
+    path = learn(demos, config=LearnConfig(gmm_init="path"))
+
+    def excursion(m: LearnedModel) -> float:
+        pred = m.predict(m.aligned_t).position
+        lo, hi = m.aligned_position.min(axis=0), m.aligned_position.max(axis=0)
+        return float(np.max(np.maximum(lo - pred, pred - hi)))
+
+    assert excursion(path) <= excursion(model) + 1e-4
+    assert path.quality["reference_smoother_than_all"]
+    with pytest.raises(InvalidConfig, match="gmm_init"):
+        LearnConfig(gmm_init="random")  # type: ignore[arg-type]
