@@ -70,11 +70,12 @@ class GaussianMixture:
 
 def _init_from_labels(
     z: FloatArray, labels: ArrayLike, k: int, reg_covar: float
-) -> dict[str, FloatArray]:
+) -> dict[str, NDArray[Any]]:
     """scikit-learn ``weights_init``/``means_init``/``precisions_init`` from hard labels."""
     lab = np.asarray(labels).astype(np.int64)
-    counts = np.bincount(lab, minlength=k) if lab.size else np.zeros(k, np.int64)
-    if lab.shape != (z.shape[0],) or lab.min() < 0 or lab.max() >= k or np.any(counts == 0):
+    ok = lab.shape == (z.shape[0],) and lab.min() >= 0 and lab.max() < k
+    counts = np.bincount(lab, minlength=k) if ok else np.zeros(k, np.int64)
+    if not ok or np.any(counts == 0):
         raise InvalidConfig(
             f"init_labels must give each of the {z.shape[0]} samples a component "
             f"in 0..{k - 1}, every component at least once"
