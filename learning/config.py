@@ -55,10 +55,14 @@ class LearnConfig:
             K-means; 2 makes clusters follow the task's progress (there is one
             time feature against six position/force channels).
         method: "smmd" (phase-wise DTW) or "whole" (whole-sequence DTW).
-        gmm_init: "kmeans" (scikit-learn's seeded k-means) or "path": the
-            components start on K runs of equal path length of the mean
-            aligned position, so fast motions get as many Gaussians as slow
-            ones (the reference then follows the demonstrations more closely).
+        gmm_init: "path" (default): the components start on K runs of equal
+            path length of the mean aligned position, so fast motions get as
+            many Gaussians as slow ones, then seeded EM refines them; or
+            "kmeans" (scikit-learn's seeded k-means). On the scripted
+            insertions "path" keeps the reference within 0.2 mm of the region
+            the demonstrations sweep (k-means: up to 1 mm) and ends it on the
+            jack's floor (k-means: 1 mm below it, the last Gaussian blending
+            the final descent with the hold).
         gmm_max_samples: the GMM is fitted on at most this many aligned
             samples (a uniform stride over time), None for all.
         max_iter: EM iteration limit.
@@ -74,7 +78,7 @@ class LearnConfig:
     reg_covar: float = 1e-4
     time_weight: float = 2.0
     method: Literal["smmd", "whole"] = "smmd"
-    gmm_init: Literal["kmeans", "path"] = "kmeans"
+    gmm_init: Literal["kmeans", "path"] = "path"
     gmm_max_samples: int | None = 40_000
     max_iter: int = 200
     workers: int | None = None

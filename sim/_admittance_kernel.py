@@ -62,9 +62,10 @@ def admittance_step(
 
 
 @njit(cache=True, nogil=True)
-def push_window(ring: np.ndarray, idx: np.ndarray, force: np.ndarray) -> None:
+def push_window(ring: np.ndarray, idx: np.ndarray, force: np.ndarray, peak: np.ndarray) -> None:
     """Write ``force`` (3,) into the ring buffer ``ring`` (w, 3) at ``idx[0]``; advance
-    ``idx[0]`` and count fills in ``idx[1]`` (saturating at w)."""
+    ``idx[0]`` and count fills in ``idx[1]`` (saturating at w). ``peak`` (2,) keeps the
+    largest |force| since the last evaluation tick and over the whole run."""
     i = idx[0]
     for j in range(3):
         ring[i, j] = force[j]
@@ -72,6 +73,9 @@ def push_window(ring: np.ndarray, idx: np.ndarray, force: np.ndarray) -> None:
     idx[0] = (i + 1) % w
     if idx[1] < w:
         idx[1] += 1
+    mag = np.sqrt(force[0] * force[0] + force[1] * force[1] + force[2] * force[2])
+    peak[0] = max(peak[0], mag)
+    peak[1] = max(peak[1], mag)
 
 
 @njit(cache=True, nogil=True)

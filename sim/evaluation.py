@@ -130,6 +130,7 @@ class ForceStateEvaluator:
         self._w = max(1, round(config.window / dt))
         self._forces = np.zeros((self._w, 3))
         self._ring = np.zeros(2, dtype=np.int64)  # write index, samples held
+        self._peak = np.zeros(2)  # largest |F| since the last tick, and overall [N]
         self._n_hist = max(2, round(config.history / config.period))
         self._states = np.zeros((self._n_hist, 3), dtype=np.int8)
         self._dev = np.zeros((self._n_hist, 3))
@@ -145,7 +146,18 @@ class ForceStateEvaluator:
 
     def push(self, force: np.ndarray) -> None:
         """Add one control-rate force sample (3,) [N] (compiled; about a microsecond)."""
-        push_window(self._forces, self._ring, force)
+        push_window(self._forces, self._ring, force, self._peak)
+
+    def take_tick_peak(self) -> float:
+        """Largest |F| [N] among the control-rate samples since the last call."""
+        p = float(self._peak[0])
+        self._peak[0] = 0.0
+        return p
+
+    @property
+    def peak(self) -> float:
+        """Largest |F| [N] among all control-rate samples pushed so far."""
+        return float(self._peak[1])
 
     def assess(
         self, t: float, f_exp: np.ndarray, f_sigma: np.ndarray, deviation: np.ndarray

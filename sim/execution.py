@@ -175,6 +175,7 @@ class RunSession:
         self.outcome: Outcome = "failed"
         self.assessment: Assessment | None = None
         self._stop_reason: str | None = None
+        self._peak_after_engaged = 0.0
         self._control = self._make_control()
         if disturbance.kind != "none" and cfg.onset == "start":
             cell.set_disturbance(disturbance)
@@ -300,7 +301,10 @@ class RunSession:
         if rec.last_class != a.classification:
             rec.event(s.time, "classification", a.classification)
             rec.last_class = a.classification
-        fmag = float(np.linalg.norm(s.force))
+        fmag = self.evaluator.take_tick_peak()  # every 1 kHz sample, not just this tick's
+        self._peak_after_engaged = max(
+            self._peak_after_engaged, fmag if state["engaged"] is not None else 0.0
+        )
         if fmag > ev.force_limit:
             raise _Stop(f"force {fmag:.1f} N above the limit {ev.force_limit:g} N")
         if a.classification == "vibration":
@@ -401,7 +405,9 @@ class RunSession:
             "onset_s": state["onset"],
             "engaged_s": engaged,
             "stop_s": state["stop"],
-            "peak_force_n": float(np.linalg.norm(f, axis=1).max()),
+            "peak_force_n": self.evaluator.peak,
+            "peak_force_insertion_n": self._peak_after_engaged,
+            "peak_force_recorded_n": float(np.linalg.norm(f, axis=1).max()),
             "avg_force_n": fin.mean(axis=0).tolist(),
             "avg_abs_force_n": np.abs(fin).mean(axis=0).tolist(),
             "classification": CLASS_NAMES[worst],

@@ -170,8 +170,8 @@ def test_degenerate_demos_give_finite_results() -> None:
 
 def test_path_initialised_gmm_follows_the_demos(learned: Learned) -> None:
     """gmm_init="path" spends components where the hand moves: a closer reference."""
-    demos, model, _ = learned
-    path = learn(demos, config=LearnConfig(gmm_init="path"))
+    demos, path, _ = learned
+    model = learn(demos, config=LearnConfig(gmm_init="kmeans"))
 
     def excursion(m: LearnedModel) -> float:
         pred = m.predict(m.aligned_t).position

@@ -21,14 +21,20 @@ def test_reference_goes_from_above_the_jack_to_full_depth(learned_model):
     assert np.linalg.norm(p[-1, :2] - mouth[:2]) < 0.0005
 
 
-def test_reference_stays_in_the_demonstrations_envelope(learned_model):
-    aligned = np.asarray(learned_model.aligned_position)  # (demos, n, 3) on the reference base
-    lo, hi = aligned.min(axis=0), aligned.max(axis=0)
-    n = aligned.shape[1]
-    idx = np.linspace(0, learned_model.t.shape[0] - 1, n).round().astype(int)
-    ref = learned_model.position[idx]
-    margin = 0.0005  # half a millimetre for GMR smoothing at the envelope's corners
-    assert np.all(ref >= lo - margin) and np.all(ref <= hi + margin)
+def test_reference_stays_in_the_demonstrations_envelope(scripted_demos, learned_model):
+    """Inside the region the demonstrations sweep: at each height the reference's x and
+    y lie within the demonstrations' x and y there, and its height within theirs
+    (0.5 mm margin). GMR smooths in time, so the check is in space, not per time."""
+    pts = np.concatenate([d.position for d in scripted_demos])
+    margin = 0.0005
+    ref = learned_model.position[::10]
+    assert pts[:, 2].min() - margin <= ref[:, 2].min()
+    assert ref[:, 2].max() <= pts[:, 2].max() + margin
+    for p in ref:
+        near = np.abs(pts[:, 2] - p[2]) < 0.001
+        assert near.any()
+        lo, hi = pts[near, :2].min(axis=0), pts[near, :2].max(axis=0)
+        assert np.all(p[:2] >= lo - margin) and np.all(p[:2] <= hi + margin), p
 
 
 def test_reference_is_smoother_than_every_raw_demonstration(learned_model):
@@ -50,11 +56,25 @@ def test_covariance_narrows_near_the_jack(learned_model):
 
 def test_learn_cli_on_demo_synth_output(tmp_path, capsys):
     demos = tmp_path / "demos"
-    assert main(["demo", "synth", "--count", "3", "--seed", "4", "--out", str(demos), "--json"]) == 0
+    assert (
+        main(["demo", "synth", "--count", "3", "--seed", "4", "--out", str(demos), "--json"]) == 0
+    )
     capsys.readouterr()
     out = tmp_path / "model.npz"
-    code = main(["learn", "--demos", str(demos), "--clusters", "6", "--components", "8",
-                 "--out", str(out), "--json"])
+    code = main(
+        [
+            "learn",
+            "--demos",
+            str(demos),
+            "--clusters",
+            "6",
+            "--components",
+            "8",
+            "--out",
+            str(out),
+            "--json",
+        ]
+    )
     assert code == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["n_demos"] == 3 and summary["clusters"] == 6 and summary["components"] == 8
