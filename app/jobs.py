@@ -159,8 +159,8 @@ class Job:
 LANES: dict[str, tuple[int, int]] = {
     "learn": (1, 4),
     "synth": (1, 4),
-    "run": (1, 1),
-    "experiment": (1, 1),
+    "run": (1, 0),
+    "experiment": (1, 0),
 }
 
 

@@ -6,7 +6,8 @@ sets a starting camera that looks at the jack. The simulation thread calls
 :meth:`StudioScene.offer` at 30 Hz, which only copies the body poses (a few
 microseconds); the scene's own thread then pushes the newest poses with
 ``update_from_mjdata`` from its private ``MjData`` copy (superseded frames are
-dropped, never queued). ``update_time`` measures that push per frame. The
+dropped, never queued). ``update_time`` measures that push per frame in CPU
+time (the work, which holds the GIL), ``update_wall`` in wall time. The
 browser issue adds the gizmo, the force arrow, the reference tube and the GUI.
 """
 
@@ -68,7 +69,8 @@ class StudioScene:
         self._stopping = False
         self.frames = 0
         self.dropped = 0
-        self.update_time = Timings()
+        self.update_time = Timings()  # CPU time of one frame's push (this thread's own work)
+        self.update_wall = Timings()  # wall time of the same, waits for the GIL included
         self._thread = threading.Thread(target=self._loop, name="lfd-scene", daemon=True)
         self._thread.start()
 
@@ -93,12 +95,13 @@ class StudioScene:
                 self._pending = None
             d = self._data
             d.xpos[:], d.xmat[:], d.qpos[:], d.time = xpos, xmat, qpos, t
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             try:
                 self._scene.update_from_mjdata(d)
             except Exception:  # noqa: BLE001 - a view problem must not end the view
                 log.exception("scene update failed")
-            self.update_time.add(time.perf_counter() - t0)
+            self.update_time.add(time.thread_time() - c0)
+            self.update_wall.add(time.perf_counter() - t0)
             self.frames += 1
 
     def stop(self) -> None:

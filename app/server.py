@@ -15,13 +15,14 @@ from __future__ import annotations
 import hmac
 import logging
 import os
-from collections.abc import AsyncIterator, Awaitable, Callable
+from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from fastapi import FastAPI, Request
-from fastapi.responses import JSONResponse, Response
+from fastapi import FastAPI
+from fastapi.responses import JSONResponse
+from starlette.types import ASGIApp, Receive, Scope, Send
 
 from app.api import ROUTERS
 from app.api.context import SampleStatus, Studio
@@ -199,37 +200,43 @@ def create_app(settings: Settings, *, store: Store | None = None) -> FastAPI:
     install_error_handler(app)
     for router in ROUTERS:
         app.include_router(router)
-    app.middleware("http")(_guard(settings))
+    app.add_middleware(_Guard, token=settings.token)
     return app
 
 
-def _guard(
-    settings: Settings,
-) -> Callable[[Request, Callable[..., Awaitable[Response]]], Awaitable[Response]]:
-    """Middleware: the body size limit (413) and, with a token, bearer auth on writes (401)."""
-    from app.errors import PayloadTooLarge, Unauthorized
+class _Guard:
+    """Pure ASGI middleware: the body size limit (413) and, with a token, bearer auth on
+    changes (401). (Pure ASGI, not ``@app.middleware``: it adds microseconds, not a task
+    per request, to the 50 Hz state polls.)"""
 
-    token = settings.token
+    def __init__(self, app: ASGIApp, token: str | None) -> None:
+        self.app = app
+        self.token = None if token is None else f"Bearer {token}".encode()
 
-    async def guard(request: Request, call_next: Callable[..., Awaitable[Response]]) -> Response:
-        limit = _UPLOAD_MAX if request.url.path in _UPLOAD_PATHS else MAX_BODY
-        declared = request.headers.get("content-length", "")
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        from app.errors import PayloadTooLarge, Unauthorized
+
+        headers = dict(scope.get("headers") or ())
+        limit = _UPLOAD_MAX if scope.get("path") in _UPLOAD_PATHS else MAX_BODY
+        declared = headers.get(b"content-length", b"")
         if declared.isdigit() and int(declared) > limit:
-            return _error(
-                PayloadTooLarge(f"the body has {declared} bytes; at most {limit} are accepted here")
+            exc: Exception = PayloadTooLarge(
+                f"the body has {int(declared)} bytes; at most {limit} are accepted here"
             )
-        if token is not None and request.method not in ("GET", "HEAD", "OPTIONS"):
-            sent = request.headers.get("authorization", "")
-            if not hmac.compare_digest(sent.encode(), f"Bearer {token}".encode()):
-                return _error(
-                    Unauthorized(
-                        "this studio needs its token on every change: send the header "
-                        "'Authorization: Bearer <token>' (see --token / LFD_STUDIO_TOKEN)"
-                    )
+            await _error(exc)(scope, receive, send)
+            return
+        if self.token is not None and scope.get("method") not in ("GET", "HEAD", "OPTIONS"):
+            if not hmac.compare_digest(headers.get(b"authorization", b""), self.token):
+                exc = Unauthorized(
+                    "this studio needs its token on every change: send the header "
+                    "'Authorization: Bearer <token>' (see --token / LFD_STUDIO_TOKEN)"
                 )
-        return await call_next(request)
-
-    return guard
+                await _error(exc)(scope, receive, send)
+                return
+        await self.app(scope, receive, send)
 
 
 def _error(exc: Exception) -> JSONResponse:

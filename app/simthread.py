@@ -21,8 +21,9 @@ it re-syncs instead of racing to catch up, and counts the re-sync.
 After every tick (100 Hz) and after every command it publishes a new
 :class:`Snapshot` under a lock; every :data:`SCENE_PERIOD_S` of wall time it
 hands a copy of the body poses to the viser scene (:mod:`app.scene`), whose
-own thread pushes them to the browsers; ``scene_push_ms`` is the cost of
-that push per frame, ``scene_handoff_ms`` this thread's share.
+own thread pushes them to the browsers; ``scene_push_ms`` is the CPU cost of
+that push per frame (``scene_push_wall_ms`` its wall time), and
+``scene_handoff_ms`` this thread's share.
 
 The thread never writes to the store: recording chunks and run events go to
 callbacks that hand them to :class:`~app.jobs.StoreWriter` without blocking.
@@ -275,7 +276,8 @@ class SimThread:
             "errors": self.errors,
             "tick_ms": self.tick_time.summary(),
             "scene_handoff_ms": self.scene_time.summary(),
-            "scene_push_ms": _scene_timings(self.scene),
+            "scene_push_ms": _scene_timings(self.scene, "update_time"),
+            "scene_push_wall_ms": _scene_timings(self.scene, "update_wall"),
             "command_ticks": self.command_ticks.summary("ticks", 1.0),
             "chunk_steps": CHUNK_STEPS,
             "scene_hz": round(1.0 / SCENE_PERIOD_S, 2),
@@ -682,6 +684,6 @@ class SimThread:
         self.scene_time.add(time.perf_counter() - t0)
 
 
-def _scene_timings(scene: object) -> dict[str, float]:
-    timings = getattr(scene, "update_time", None)
+def _scene_timings(scene: object, name: str) -> dict[str, float]:
+    timings = getattr(scene, name, None)
     return timings.summary() if isinstance(timings, Timings) else Timings().summary()

@@ -27,7 +27,9 @@ def _fail(message: str) -> int:
 
 def _bind(host: str, port: int) -> socket.socket:
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
-    sock = socket.socket(family, socket.SOCK_STREAM)
+    # IPPROTO_TCP explicitly: asyncio sets TCP_NODELAY only on sockets that say so (a
+    # keep-alive client would otherwise wait 40 ms for delayed ACKs on every response).
+    sock = socket.socket(family, socket.SOCK_STREAM, socket.IPPROTO_TCP)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
     try:
         sock.bind((host, port))
@@ -56,7 +58,7 @@ def _announce(st: object, data_dir: object) -> None:
             f"incomplete demonstrations, {len(rec.models)} model(s) and {len(rec.runs)} "
             "run(s) marked interrupted"
         )
-    if st.sample.status == "pending":
+    if st.sample.status != "skipped":
         lines.append("  first start: synthesising the 'sample' session (6 demonstrations)")
     lines.append("Press Ctrl-C to stop.")
     print("\n".join(lines), flush=True)

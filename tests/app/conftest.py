@@ -17,6 +17,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -172,16 +173,22 @@ def wait_run(http: Any, run_id: int, timeout: float = 120.0) -> dict[str, Any]:
     )
 
 
+def make_client(app: Any, **kwargs: Any) -> Any:
+    """Starlette's test client (runs the app's lifespan), without its httpx deprecation noise."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        from fastapi.testclient import TestClient
+    return TestClient(app, **kwargs)
+
+
 @pytest.fixture(scope="session")
 def inproc(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Any, Any]]:
     """``(client, studio)`` of one in-process app for the whole session (sample off)."""
-    from fastapi.testclient import TestClient
-
     from app.server import Settings, create_app
 
     data = tmp_path_factory.mktemp("inproc")
     app = create_app(Settings(data_dir=data, port=0, viser_port=0, sample=False))
-    with TestClient(app, raise_server_exceptions=False) as client:
+    with make_client(app, raise_server_exceptions=False) as client:
         yield client, app.state.studio
 
 

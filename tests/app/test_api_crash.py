@@ -76,3 +76,33 @@ def test_sigkill_during_a_run_marks_it_interrupted(server):
     # Nothing is stuck: a new run can execute now.
     again = http2.post("/api/runs", json={"model_id": model["id"], "realtime": False})
     assert again.status_code == 202, again.text
+
+
+def test_sigterm_ends_a_recording_and_a_run_cleanly(server):
+    """Ctrl-C / SIGTERM is no crash: the recording is kept as it was (not "recovered"),
+    the executing run ends "stopped" with an event saying why, the exit code is 0."""
+    srv = server()
+    http = srv.http
+    demo_id = http.post("/api/recordings/start", json={}).json()["id"]
+    time.sleep(0.8)
+    assert srv.terminate() == 0
+
+    srv = server(srv.data_dir)
+    http = srv.http
+    demo = http.get(f"/api/demos/{demo_id}").json()
+    assert demo["status"] == "incomplete" and not demo["recovered"] and demo["samples"] >= 50
+    job = http.post("/api/demos/synthesize", json={"count": 2, "seed": 5}).json()
+    demo_ids = wait_job(http, job["id"])["result"]["demo_ids"]
+    model = http.post(
+        "/api/models", json={"demo_ids": demo_ids, "clusters": 6, "components": 8}
+    ).json()
+    run_id = http.post("/api/runs", json={"model_id": model["id"]}).json()["id"]
+    time.sleep(1.0)
+    assert srv.terminate() == 0
+
+    srv = server(srv.data_dir)
+    run = srv.http.get(f"/api/runs/{run_id}").json()
+    assert run["status"] == "stopped" and run["outcome"]["reason"].startswith("the studio was")
+    assert run["events"][-1]["kind"] == "aborted"
+    assert run["traces"] and len(run["traces"]["t"]) > 10
+    assert srv.http.get("/api/health").json()["store"]["recovered"]["runs"] == []

@@ -1,0 +1,205 @@
+"""The live studio: health, the state snapshot, teaching through the haptic path, viser,
+background jobs, experiments and the first-start sample session.
+
+Over in-process apps (real simulation thread, real SQLite, real viser on an
+ephemeral port, a real websocket client for viser).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import time
+
+import numpy as np
+import pytest
+
+from tests.app.conftest import make_client, wait_for, wait_job, wait_run
+
+
+def test_health_docs_and_openapi(inproc):
+    client, _ = inproc
+    health = client.get("/api/health").json()
+    assert health["status"] == "ok" and health["sim"]["alive"]
+    assert health["store"]["schema_version"] >= 1
+    assert health["urls"]["viser"].startswith("http://127.0.0.1:")
+    assert client.get("/docs").status_code == 200
+    paths = client.get("/openapi.json").json()["paths"]
+    for path in (
+        "/api/health",
+        "/api/state",
+        "/api/teach/grab",
+        "/api/teach/move",
+        "/api/teach/release",
+        "/api/teach/scale",
+        "/api/recordings/start",
+        "/api/recordings/stop",
+        "/api/demos",
+        "/api/demos/{demo_id}",
+        "/api/demos/{demo_id}/data",
+        "/api/demos/synthesize",
+        "/api/models",
+        "/api/models/{model_id}",
+        "/api/runs",
+        "/api/runs/{run_id}",
+        "/api/runs/{run_id}/stop",
+        "/api/experiments/vibration",
+        "/api/sessions",
+    ):
+        assert path in paths, path
+    scale = client.get("/openapi.json").json()["components"]["schemas"]["ScaleIn"]
+    assert "[0.05, 5.0]" in scale["properties"]["scale"]["description"]
+
+
+def test_state_is_published_at_100_hz_in_real_time(inproc):
+    client, _ = inproc
+    first = client.get("/api/state").json()
+    time.sleep(1.0)
+    last = client.get("/api/state").json()
+    elapsed = last["wall"] - first["wall"]
+    assert (last["tick"] - first["tick"]) / elapsed >= 95.0  # one snapshot per tick
+    ratio = (last["sim_clock"] - first["sim_clock"]) / elapsed
+    assert 0.9 <= ratio <= 1.1
+    for key in ("tcp_position", "target", "force", "torque"):
+        assert len(last[key]) == 3 and all(np.isfinite(last[key]))
+    assert len(last["tcp_quat"]) == 4
+    assert last["mode"] in ("idle", "teaching") and last["force_level"] == "ok"
+
+
+def test_teaching_moves_the_target_through_the_haptic_mapping(inproc):
+    client, studio = inproc
+    assert client.post("/api/teach/reset").status_code == 200
+    assert client.put("/api/teach/scale", json={"scale": 0.2}).status_code == 200
+    r = client.post("/api/teach/grab", json={"handle": [1.0, 2.0, 3.0]})
+    assert r.json()["held"] and client.get("/api/state").json()["mode"] == "teaching"
+    anchor = np.array(r.json()["target"])
+    for k in range(1, 11):
+        r = client.post("/api/teach/move", json={"handle": [1.0 + 0.01 * k, 2.0, 3.0]})
+        body = r.json()
+        assert r.status_code == 200 and body["handle_to_target_ticks"] <= 2
+        np.testing.assert_allclose(body["target"], anchor + [0.002 * k, 0, 0], atol=1e-12)
+        assert client.get("/api/state").json()["target"] == body["target"]  # already published
+        time.sleep(0.02)
+    # A scale change while held re-anchors: no jump.
+    held = np.array(body["target"])
+    client.put("/api/teach/scale", json={"scale": 1.0})
+    r = client.post("/api/teach/move", json={"handle": [1.1, 2.0, 3.01]})
+    np.testing.assert_allclose(r.json()["target"], held + [0, 0, 0.01], atol=1e-12)
+    assert client.post("/api/teach/release").json()["held"] is False
+    r = client.post("/api/teach/move", json={"handle": [0.0, 0.0, 0.0]})
+    assert r.status_code == 409
+    stats = client.get("/api/diagnostics").json()["sim"]
+    assert stats["command_ticks"]["max_ticks"] <= 2
+    time.sleep(0.5)
+    tcp = np.array(client.get("/api/state").json()["tcp_position"])
+    assert np.linalg.norm(tcp - np.array(r.json().get("target", held + [0, 0, 0.01]))) < 0.003
+    client.put("/api/teach/scale", json={"scale": 1.0})
+    assert client.post("/api/teach/reset").status_code == 200
+    assert studio.sim.snapshot().held is False
+
+
+def test_a_viser_client_receives_the_scene(inproc):
+    import viser
+    import websockets
+
+    client, studio = inproc
+    port = studio.scene.port
+
+    async def receive() -> int:
+        async with websockets.connect(
+            f"ws://127.0.0.1:{port}",
+            subprotocols=[f"viser-v{viser.__version__}"],
+            max_size=None,
+        ) as ws:
+            count, deadline = 0, time.monotonic() + 3.0
+            while time.monotonic() < deadline and count < 20:
+                try:
+                    await asyncio.wait_for(ws.recv(), timeout=1.0)
+                    count += 1
+                except TimeoutError:
+                    break
+            return count
+
+    frames_before = studio.scene.frames
+    assert asyncio.run(receive()) >= 10  # the scene's geometry, then pose updates
+    assert studio.scene.frames > frames_before
+    push = client.get("/api/diagnostics").json()["sim"]["scene_push_ms"]
+    assert push["count"] > 0
+
+
+def test_headless_run_and_its_record(inproc, trained):
+    client, _ = inproc
+    r = client.post(
+        "/api/runs",
+        json={
+            "model_id": trained["model_id"],
+            "realtime": False,
+            "disturbance": {"kind": "shift", "shift_mm": 1.0},
+        },
+    )
+    assert r.status_code == 202, r.text
+    run = wait_run(client, r.json()["id"], timeout=60)
+    assert run["status"] in ("succeeded", "failed", "stopped") and run["outcome"]
+    assert run["params"]["disturbance"]["shift_mm"] == 1.0 and not run["params"]["realtime"]
+    full = client.get(f"/api/runs/{run['id']}", params={"stride": 5}).json()
+    assert {"t", "force", "position", "reference", "classification"} <= set(full["traces"])
+    assert [e["kind"] for e in full["events"]][0] == "disturbance"
+    assert any(x["id"] == run["id"] for x in client.get("/api/runs").json())
+
+
+def test_vibration_experiment_in_the_background(inproc, trained):
+    client, _ = inproc
+    r = client.post(
+        "/api/experiments/vibration",
+        json={"model_id": trained["model_id"], "freqs_hz": [1.0], "amplitude_mm": 1.0},
+    )
+    assert r.status_code == 202, r.text
+    exp_id = r.json()["id"]
+    again = client.post("/api/experiments/vibration", json={"model_id": trained["model_id"]})
+    assert again.status_code == 409
+    done = wait_for(
+        lambda: client.get(f"/api/experiments/{exp_id}").json(),
+        lambda e: not e["active"],
+        timeout=120,
+    )
+    assert done["status"] == "succeeded", done["outcome"]
+    rows = done["outcome"]["rows"]
+    assert [(row["freq_hz"], row["controller"]) for row in rows] == [
+        (1.0, "admittance"),
+        (1.0, "impedance"),
+    ]
+    full = client.get(f"/api/experiments/{exp_id}", params={"traces": "true", "stride": 50})
+    assert "f1_admittance.force" in full.json()["traces"]
+
+
+@pytest.fixture
+def fresh_app(tmp_path):
+    from app.server import Settings, create_app
+
+    app = create_app(Settings(data_dir=tmp_path / "fresh", port=0, viser_port=0, sample=True))
+    with make_client(app) as client:
+        yield client
+
+
+def test_first_start_adds_a_sample_session_a_newcomer_can_use(fresh_app):
+    client = fresh_app
+    t0 = time.monotonic()
+    health = client.get("/api/health").json()
+    assert time.monotonic() - t0 < 1.0  # answers at once, synthesis in the background
+    assert health["sample"]["status"] in ("pending", "running", "done")
+    done = wait_for(
+        lambda: client.get("/api/health").json()["sample"],
+        lambda s: s["status"] in ("done", "failed"),
+        timeout=120,
+        period=0.5,
+    )
+    assert done == {"status": "done", "progress": 1.0, "demos": 6, "error": None}
+    demos = client.get("/api/demos", params={"session": "sample"}).json()
+    assert len(demos) == 6 and all(d["complete"] for d in demos)
+    assert [d["seed"] for d in demos] == list(range(6))
+    r = client.post("/api/models", json={"demo_ids": [d["id"] for d in demos]})
+    assert r.status_code == 201, r.text
+    run = client.post("/api/runs", json={"model_id": r.json()["id"], "realtime": False}).json()
+    assert wait_run(client, run["id"], timeout=60)["status"] == "succeeded"
+    synth_jobs = [j for j in client.get("/api/jobs").json() if j["kind"] == "synth"]
+    assert synth_jobs and synth_jobs[0]["ref"]["sample"] is True
+    wait_job(client, synth_jobs[0]["id"])
