@@ -164,6 +164,10 @@ LANES: dict[str, tuple[int, int]] = {
 }
 
 
+#: Finished jobs kept for ``GET /api/jobs`` (their results also live in the store).
+KEEP_FINISHED = 200
+
+
 class Jobs:
     """Bounded background lanes; see the module docstring."""
 
@@ -199,8 +203,15 @@ class Jobs:
                 )
             job = Job(id=next(self._ids), kind=kind, ref=dict(ref or {}))
             self._jobs[job.id] = job
+            self._prune()
             job.future = self._pools[kind].submit(self._run, job, fn)
         return job
+
+    def _prune(self) -> None:
+        """Forget the oldest finished jobs beyond :data:`KEEP_FINISHED` (under the lock)."""
+        done = [j.id for j in self._jobs.values() if not j.active]
+        for job_id in done[: max(0, len(done) - KEEP_FINISHED)]:
+            del self._jobs[job_id]
 
     def has_room(self, kind: str) -> bool:
         """Whether :meth:`submit` would accept a job in lane ``kind`` now."""

@@ -61,8 +61,8 @@ class StudioScene:
             server.scene.configure_environment_map(None)
             server.scene.configure_default_lights(True, cast_shadow=False)
         target = np.zeros(3) if focus is None else np.asarray(focus, dtype=float)
-        server.initial_camera.look_at = tuple(target.tolist())
-        server.initial_camera.position = tuple((target + [0.55, -0.45, 0.35]).tolist())
+        server.initial_camera.look_at = target
+        server.initial_camera.position = target + np.array([0.55, -0.45, 0.35])
         self._data = mujoco.MjData(model)  # this thread's copy, the one mjviser reads
         self._pending: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None
         self._cond = threading.Condition()

@@ -294,10 +294,14 @@ class DisturbanceIn(Body):
         return self
 
 
+def _no_disturbance() -> DisturbanceIn:
+    return DisturbanceIn.model_validate({})
+
+
 class RunIn(Body):
     model_id: int = Field(description="a ready model")
     session: SessionName | None = Field(None, description="default: the model's session")
-    disturbance: DisturbanceIn = Field(default_factory=DisturbanceIn)
+    disturbance: DisturbanceIn = Field(default_factory=_no_disturbance)
     admittance: bool = Field(True, description="admittance control (false: impedance only)")
     realtime: bool = Field(
         True, description="execute in the live cell in real time (false: headless, fast)"

@@ -75,8 +75,10 @@ class RunService:
             frequency=d.frequency_hz,
             shift=d.shift_mm * 1e-3,
         )
-        evaluation = EvaluationConfig(
-            **({} if body.force_limit_n is None else {"force_limit": body.force_limit_n})
+        evaluation = (
+            EvaluationConfig()
+            if body.force_limit_n is None
+            else EvaluationConfig(force_limit=body.force_limit_n)
         )
         config = ExecutionConfig(use_admittance=body.admittance, evaluation=evaluation)
         session_id = info["session_id"] if body.session is None else st.session_id(body.session)
@@ -114,7 +116,8 @@ class RunService:
                         ref={"run_id": run_id},
                     )
             except BaseException as exc:
-                st.writer.call(st.store.runs.finish, run_id, "failed", outcome={"error": str(exc)})
+                error = {"error": str(exc)}
+                st.writer.call(lambda: st.store.runs.finish(run_id, "failed", outcome=error))
                 self._release(run_id)
                 raise
         return st.store.runs.get(run_id)

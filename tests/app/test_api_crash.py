@@ -40,6 +40,7 @@ def test_sigkill_during_recording_keeps_the_partial_demonstration(server):
     assert data["metadata"]["complete"] is False
     # The studio is usable again at once: a new recording can start.
     assert http2.post("/api/recordings/start", json={}).status_code == 201
+    time.sleep(0.1)  # a demonstration needs at least 2 samples (10 ms apart at 100 Hz)
     assert http2.post("/api/recordings/stop").status_code == 200
 
 
@@ -76,6 +77,20 @@ def test_sigkill_during_a_run_marks_it_interrupted(server):
     # Nothing is stuck: a new run can execute now.
     again = http2.post("/api/runs", json={"model_id": model["id"], "realtime": False})
     assert again.status_code == 202, again.text
+    assert wait_for(
+        lambda: http2.get(f"/api/runs/{again.json()['id']}", params={"traces": "false"}).json(),
+        lambda r: not r["active"],
+    )["status"] in ("succeeded", "failed", "stopped")
+
+    # A learning job killed half-way is marked interrupted at the next start.
+    learning = http2.post("/api/models", json={"demo_ids": demo_ids, "wait": False})
+    assert learning.status_code == 202 and learning.json()["status"] == "learning"
+    srv2.kill()
+    srv3 = server(srv.data_dir)
+    health = srv3.http.get("/api/health").json()
+    assert health["store"]["recovered"]["models"] == [learning.json()["id"]]
+    model_b = srv3.http.get(f"/api/models/{learning.json()['id']}").json()
+    assert model_b["status"] == "interrupted" and "learn it again" in model_b["error"]
 
 
 def test_sigterm_ends_a_recording_and_a_run_cleanly(server):

@@ -80,19 +80,19 @@ def test_teaching_moves_the_target_through_the_haptic_mapping(inproc):
         assert client.get("/api/state").json()["target"] == body["target"]  # already published
         time.sleep(0.02)
     # A scale change while held re-anchors: no jump.
-    held = np.array(body["target"])
+    held = np.array(client.get("/api/state").json()["target"])
     client.put("/api/teach/scale", json={"scale": 1.0})
     r = client.post("/api/teach/move", json={"handle": [1.1, 2.0, 3.01]})
-    np.testing.assert_allclose(r.json()["target"], held + [0, 0, 0.01], atol=1e-12)
+    final = np.array(r.json()["target"])
+    np.testing.assert_allclose(final, held + [0, 0, 0.01], atol=1e-12)
     assert client.post("/api/teach/release").json()["held"] is False
     r = client.post("/api/teach/move", json={"handle": [0.0, 0.0, 0.0]})
-    assert r.status_code == 409
-    stats = client.get("/api/diagnostics").json()["sim"]
-    assert stats["command_ticks"]["max_ticks"] <= 2
+    assert r.status_code == 409  # released: the move does not move the robot
+    assert client.get("/api/state").json()["target"] == final.tolist()
+    assert client.get("/api/diagnostics").json()["sim"]["command_ticks"]["max_ticks"] <= 2
     time.sleep(0.5)
     tcp = np.array(client.get("/api/state").json()["tcp_position"])
-    assert np.linalg.norm(tcp - np.array(r.json().get("target", held + [0, 0, 0.01]))) < 0.003
-    client.put("/api/teach/scale", json={"scale": 1.0})
+    assert np.linalg.norm(tcp - final) < 0.003  # the arm followed the target
     assert client.post("/api/teach/reset").status_code == 200
     assert studio.sim.snapshot().held is False
 
