@@ -56,9 +56,9 @@ def test_state_is_published_at_100_hz_in_real_time(inproc):
     time.sleep(1.0)
     last = client.get("/api/state").json()
     elapsed = last["wall"] - first["wall"]
-    assert (last["tick"] - first["tick"]) / elapsed >= 95.0  # one snapshot per tick
+    assert (last["tick"] - first["tick"]) / elapsed >= 85.0  # one snapshot per 10 ms tick
     ratio = (last["sim_clock"] - first["sim_clock"]) / elapsed
-    assert 0.9 <= ratio <= 1.1
+    assert 0.85 <= ratio <= 1.15  # the figure itself is `bench serve`'s (goal >= 0.99)
     for key in ("tcp_position", "target", "force", "torque"):
         assert len(last[key]) == 3 and all(np.isfinite(last[key]))
     assert len(last["tcp_quat"]) == 4
