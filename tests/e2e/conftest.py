@@ -1,0 +1,183 @@
+"""Browser end-to-end fixtures: a real ``lfd-studio serve --lite`` and Debian's Chromium.
+
+* ``studio``: one server process for the e2e session, on free ports, with a
+  temporary store and the first-start sample session (six scripted
+  demonstrations) switched on; ``studio.url``, ``studio.viser_url``,
+  ``studio.http`` (an httpx client), ``studio.log()``.
+* ``browser``: Chromium driven by Playwright through ``executable_path``
+  (``playwright install`` cannot download here); headless, ``--no-sandbox``,
+  software WebGL.
+* ``new_page``: factory for a fresh context + page (each its own "browser user").
+* ``artifacts``: folder for screenshots (paths are printed so the run log lists them).
+
+The tests here are skipped, not failed, only when Chromium itself is missing
+(the README's test command installs it).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import httpx
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+CHROMIUM = "/usr/bin/chromium"
+_URL = re.compile(r"studio:\s+(http://\S+?)/?\s*$", re.M)
+_VISER = re.compile(r"3D view:\s+(http://\S+?)/?\s*$", re.M)
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--use-gl=swiftshader",
+    "--enable-unsafe-swiftshader",
+]
+
+
+class Studio:
+    """A running ``lfd-studio serve --lite`` subprocess."""
+
+    def __init__(self, data_dir: Path, log_path: Path) -> None:
+        self.data_dir, self.log_path = data_dir, log_path
+        self.proc: subprocess.Popen[bytes] | None = None
+        self.url = self.viser_url = ""
+        self.http = httpx.Client(timeout=60.0)
+
+    def start(self, timeout: float = 120.0) -> Studio:
+        env = {**os.environ, "LFD_STUDIO_SAMPLE": "1", "PYTHONUNBUFFERED": "1"}
+        env.pop("LFD_STUDIO_DATA", None)
+        with self.log_path.open("ab") as log:
+            self.proc = subprocess.Popen(
+                [
+                    sys.executable,
+                    "-m",
+                    "app.cli",
+                    "serve",
+                    "--lite",
+                    "--port",
+                    "0",
+                    "--viser-port",
+                    "0",
+                    "--data",
+                    str(self.data_dir),
+                ],
+                cwd=REPO,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                env=env,
+                start_new_session=True,
+            )
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            text = self.log()
+            found, viser = _URL.search(text), _VISER.search(text)
+            if found and viser:
+                self.url, self.viser_url = found.group(1), viser.group(1)
+                break
+            if self.proc.poll() is not None:
+                raise RuntimeError(f"the studio exited with {self.proc.returncode}:\n{text}")
+            time.sleep(0.1)
+        else:
+            raise RuntimeError(f"the studio did not print its URLs:\n{self.log()}")
+        self.http = httpx.Client(base_url=self.url, timeout=60.0)
+        self.wait(
+            lambda: self.http.get("/api/health").json(),
+            lambda h: h.get("sample", {}).get("status") in ("done", "skipped", "failed"),
+            timeout=deadline - time.monotonic(),
+        )
+        return self
+
+    def wait(
+        self,
+        fn: Callable[[], Any],
+        pred: Callable[[Any], bool],
+        timeout: float = 60.0,
+        period: float = 0.2,
+    ) -> Any:
+        deadline = time.monotonic() + timeout
+        value: Any = None
+        while time.monotonic() < deadline:
+            try:
+                value = fn()
+                if pred(value):
+                    return value
+            except httpx.TransportError:
+                pass
+            time.sleep(period)
+        raise AssertionError(f"timed out after {timeout:.0f} s; last value {value!r}"[:2000])
+
+    def log(self) -> str:
+        return self.log_path.read_text(errors="replace") if self.log_path.exists() else ""
+
+    def stop(self) -> None:
+        self.http.close()
+        if self.proc is not None and self.proc.poll() is None:
+            os.killpg(self.proc.pid, signal.SIGTERM)
+            try:
+                self.proc.wait(30)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait(10)
+
+
+@pytest.fixture(scope="session")
+def studio(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Studio]:
+    root = tmp_path_factory.mktemp("studio")
+    s = Studio(root / "data", root / "server.log").start()
+    print(f"\n[e2e] studio {s.url}  3D view {s.viser_url}  log {s.log_path}")
+    yield s
+    s.stop()
+
+
+@pytest.fixture(scope="session")
+def browser() -> Iterator[Any]:
+    if not Path(CHROMIUM).exists():
+        pytest.skip(f"{CHROMIUM} missing: run the README's test command, which installs it")
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def new_page(browser: Any) -> Iterator[Callable[..., Any]]:
+    contexts: list[Any] = []
+
+    def make(width: int = 1400, height: int = 900) -> Any:
+        ctx = browser.new_context(viewport={"width": width, "height": height})
+        ctx.set_default_timeout(60_000)
+        contexts.append(ctx)
+        return ctx.new_page()
+
+    yield make
+    for ctx in contexts:
+        ctx.close()
+
+
+@pytest.fixture(scope="session")
+def artifacts(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("e2e-artifacts")
+    print(f"\n[e2e] screenshots under {path}")
+    return path
+
+
+def shot(page: Any, folder: Path, name: str) -> Path:
+    """Save a full-page screenshot as a test artefact and print its path."""
+    path = folder / f"{name}.png"
+    page.screenshot(path=str(path))
+    print(f"[e2e] screenshot {path}")
+    return path
