@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/lfd-studio run
+	$(BIN)/lfd-studio serve
 
 test: $(STAMP)
 	bash scripts/ensure-chromium.sh
