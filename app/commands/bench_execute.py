@@ -15,11 +15,11 @@ Figures (one JSON object):
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 import numpy as np
 
+from app.commands._report import print_figures
 from sim import Cell, Disturbance, straight_insertion
 from sim.execution import Executor
 from sim.experiments import vibration_experiment
@@ -81,10 +81,5 @@ def measure() -> dict[str, float]:
 
 
 def main(args: argparse.Namespace) -> int:
-    figures = measure()
-    if args.json:
-        print(json.dumps(figures))
-    else:
-        for k, v in figures.items():
-            print(f"{k:>24}: {v}")
+    print_figures(measure(), as_json=args.json)
     return 0

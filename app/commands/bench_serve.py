@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import json
 import math
 import os
 import re
@@ -43,6 +42,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from app.commands._report import print_figures
 
 DURATION_S = 20.0
 POLL_HZ = 50.0
@@ -219,10 +220,5 @@ def _figures(got: dict[str, Any], diag: dict[str, Any], viewer: _ViserClient, du
 
 
 def main(args: argparse.Namespace) -> int:
-    figures = measure()
-    if args.json:
-        print(json.dumps(figures))
-    else:
-        for k, v in figures.items():
-            print(f"{k:>28}: {v}")
+    print_figures(measure(), as_json=args.json)
     return 0

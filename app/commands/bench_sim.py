@@ -11,12 +11,12 @@ Figures (one JSON object):
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 import mujoco
 import numpy as np
 
+from app.commands._report import print_figures
 from sim import Cell, straight_insertion
 
 
@@ -70,10 +70,5 @@ def measure(steps: int = 5000) -> dict[str, float]:
 
 
 def main(args: argparse.Namespace) -> int:
-    figures = measure()
-    if args.json:
-        print(json.dumps(figures))
-    else:
-        for k, v in figures.items():
-            print(f"{k:>18}: {v}")
+    print_figures(measure(), as_json=args.json)
     return 0

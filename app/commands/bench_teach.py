@@ -19,11 +19,11 @@ The real-time factors are from the best (least disturbed) of the ``reps`` runs.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 import numpy as np
 
+from app.commands._report import print_figures
 from sim import Cell
 from sim.demonstrator import ScriptedDemonstrator, synthesize_many
 from sim.haptic import HapticMapping
@@ -84,10 +84,5 @@ def measure(reps: int = 9) -> dict[str, object]:
 
 
 def main(args: argparse.Namespace) -> int:
-    figures = measure()
-    if args.json:
-        print(json.dumps(figures))
-    else:
-        for k, v in figures.items():
-            print(f"{k:>18}: {v}")
+    print_figures(measure(), as_json=args.json)
     return 0
