@@ -2,8 +2,8 @@
 
 Figures (one JSON object):
     admittance_us: the per-step outer loop (wrist force, admittance law,
-        evaluation window) [us], measured as the difference between stepping
-        the cell with and without it, in contact.
+        evaluation window) [us], timed by calling it as the control loop does,
+        in contact.
     evaluation_us_per_step: the force-state evaluation at 100 Hz, amortised over
         the 10 control steps of each tick [us].
     overhead_us: their sum (goal <= 10 us).
@@ -47,12 +47,16 @@ def measure() -> dict[str, float]:
     straight_insertion(cell)  # plug pressed at full depth: contact costs included
     session = Executor(cell, reference).start(Disturbance())
     straight_insertion(cell)
-    n = 5000
+    n = 20_000
     hook = session._control  # the per-step outer loop of a run  # noqa: SLF001
-    bare = _best(lambda: cell.advance(n))
-    session.k[0] = 0
-    with_hook = _best(lambda: (session.k.__setitem__(0, 0), cell.advance(n, hook)))
-    adm_us = max(0.0, (with_hook - bare) / n * 1e6)
+    bare = _best(lambda: cell.advance(n // 4)) / (n // 4)
+
+    def calls() -> None:
+        session.k[0] = 0
+        for _ in range(n):
+            hook()
+
+    adm_us = _best(calls) / n * 1e6  # the hook alone, called as the control loop calls it
     st = cell.state()
     zero = np.zeros(3)
     ticks = 2000
@@ -72,7 +76,7 @@ def measure() -> dict[str, float]:
         "evaluation_us_per_step": round(eval_us, 2),
         "overhead_us": round(adm_us + eval_us, 2),
         "overhead_goal_us": 10.0,
-        "bare_step_us": round(bare / n * 1e6, 2),
+        "bare_step_us": round(bare * 1e6, 2),
         "run_rtf": round(float(res.record.t[-1]) / run_wall, 2),
         "learn_s": round(learn_s, 2),
         "experiment_vibration_s": round(exp_s, 2),
