@@ -135,7 +135,11 @@ class Demonstration:
 
     def to_npz_bytes(self) -> bytes:
         buf = io.BytesIO()
-        np.savez(buf, **self.arrays(), metadata=np.array(json.dumps(self.metadata())))
+        payload: dict[str, np.ndarray] = {
+            **self.arrays(),
+            "metadata": np.array(json.dumps(self.metadata())),
+        }
+        np.savez(buf, **payload)  # pyright: ignore[reportArgumentType]
         return buf.getvalue()
 
     def save(self, path: str | Path) -> None:

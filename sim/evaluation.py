@@ -206,7 +206,7 @@ class ForceStateEvaluator:
         order = (np.arange(n) + (self._ticks - n)) % self._n_hist if vib.any() else None
         freq = np.zeros(3)
         amp = np.zeros(3)
-        for ax in np.flatnonzero(vib):
+        for ax in (int(a) for a in np.flatnonzero(vib)):
             assert order is not None
             freq[ax] = self._frequency(ax, t)
             amp[ax] = self._amplitude(order, n, ax, freq[ax])

@@ -55,6 +55,7 @@ def straight_insertion(
     z1 = -cell.geometry.depth - overshoot
     n = round((start_height - z1) / speed / cell.config.timestep)
     ts, ds, fs, angles = [], [], [], []
+    s = cell.state()
     latch_seen = False
     for i in range(n + hold_steps):
         z = start_height + (z1 - start_height) * min(1.0, i / n)

@@ -58,10 +58,11 @@ def main(args: argparse.Namespace) -> int:
         s = result.summary
         print(f"outcome: {result.outcome}  ({s['controller']}, disturbance {s['disturbance']})")
         print(f"  peak |F| {s['peak_force_n']:.2f} N, average F {s['avg_force_n']}")
+        depth_mm = float(s["final_depth_m"]) * 1e3  # type: ignore[arg-type]
         print(
-            f"  classification {s['classification']}, final depth "
-            f"{float(s['final_depth_m']) * 1e3:.2f} mm, latch {s['latch']}"
-        )  # type: ignore[arg-type]
+            f"  classification {s['classification']}, final depth {depth_mm:.2f} mm, "
+            f"latch {s['latch']}"
+        )
         for e in s["events"]:  # type: ignore[union-attr]
             print(f"  t={e['t']:7.3f} s  {e['kind']:<14} {e['reason']}", file=sys.stdout)
     return 0 if result.outcome == "success" else 1
