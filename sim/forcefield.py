@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from sim._field_kernel import box_union_sdf
 from sim.cell import Cell
 from sim.errors import InvalidParameter, UnsafeReference
 from sim.reference import Reference
@@ -135,13 +136,11 @@ class ForceField:
     def signed_distance(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(n,) signed distance of points (n, 3) to the union of fixture solids [m]
         (negative inside) and (n,) the index of the nearest solid."""
-        local = np.einsum("bji,nbj->nbi", self._r, points[:, None, :] - self._c[None])
-        q = np.abs(local) - self._h[None]
-        outside = np.linalg.norm(np.maximum(q, 0.0), axis=2)
-        inside = np.minimum(q.max(axis=2), 0.0)
-        sd = outside + inside  # (n, b)
-        j = np.argmin(sd, axis=1)
-        return sd[np.arange(sd.shape[0]), j], j
+        pts = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+        sd = np.empty(pts.shape[0])
+        box = np.empty(pts.shape[0], dtype=np.int64)
+        box_union_sdf(pts, self._c, self._r, self._h, sd, box)
+        return sd, box
 
     def _plug_clearance(self, tcp: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """For TCP positions (n, 3): clearance (n,), nearest solid (n,), and the
@@ -170,6 +169,17 @@ class ForceField:
         g = np.stack(grads, axis=1)
         return g / np.maximum(np.linalg.norm(g, axis=1, keepdims=True), 1e-12)
 
+    def _box_gap(self, tcp: np.ndarray) -> np.ndarray:
+        """(n,) distance between the plug's bounding box at each TCP (n, 3) and the
+        bounding box of all fixture solids [m] (0 when they overlap)."""
+        corners = np.abs(self._r) @ self._h[:, :, None]  # (b, 3, 1) half extents in base
+        lo = (self._c - corners[:, :, 0]).min(axis=0)
+        hi = (self._c + corners[:, :, 0]).max(axis=0)
+        plo = tcp + self._pts.min(axis=0)
+        phi = tcp + self._pts.max(axis=0)
+        gap = np.maximum(np.maximum(lo - phi, plo - hi), 0.0)
+        return np.linalg.norm(gap, axis=1)
+
     # -- field and dry run --------------------------------------------------
 
     def field(self, points: np.ndarray) -> np.ndarray:
@@ -196,11 +206,18 @@ class ForceField:
         if idx[-1] != ref.t.shape[0] - 1:
             idx = np.append(idx, ref.t.shape[0] - 1)
         mu = ref.position[idx]
-        _, _, f_rep = self._plug_clearance(mu)
-        # One linearised step: the plug settles where the attraction (k) and the
-        # surface's repulsion (k_rep) balance.
-        path = mu + f_rep / (self._k[idx, None] + cfg.k_rep)
-        clear, near, force = self._plug_clearance(path)
+        # Far from the fixture (the plug's box more than 5 mm from the solids' bounding
+        # box) nothing pushes: the box distance stands in for the clearance there.
+        far = self._box_gap(mu)
+        close = far < 0.005
+        path = mu.copy()
+        clear, near, force = far.copy(), np.zeros(len(idx), dtype=np.int64), np.zeros((len(idx), 3))
+        if np.any(close):
+            _, _, f_rep = self._plug_clearance(mu[close])
+            # One linearised step: the plug settles where the attraction (k) and the
+            # surface's repulsion (k_rep) balance.
+            path[close] = mu[close] + f_rep / (self._k[idx[close], None] + cfg.k_rep)
+            clear[close], near[close], force[close] = self._plug_clearance(path[close])
         i = int(np.argmin(clear))
         fmag = np.linalg.norm(force, axis=1)
         reasons = []
