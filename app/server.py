@@ -22,6 +22,7 @@ from pathlib import Path
 
 from fastapi import FastAPI
 from fastapi.responses import JSONResponse
+from fastapi.staticfiles import StaticFiles
 from starlette.types import ASGIApp, Receive, Scope, Send
 
 from app.api import ROUTERS
@@ -42,6 +43,8 @@ MAX_BODY = 1024 * 1024
 _UPLOAD_PATHS = ("/api/demos",)
 _UPLOAD_MAX = 64 * 1024 * 1024
 _LOOPBACK = ("127.0.0.1", "localhost", "::1")
+#: The studio page's files, served under /static (the page itself at /).
+_STATIC = Path(__file__).resolve().parents[1] / "static"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -200,6 +203,7 @@ def create_app(settings: Settings, *, store: Store | None = None) -> FastAPI:
     install_error_handler(app)
     for router in ROUTERS:
         app.include_router(router)
+    app.mount("/static", StaticFiles(directory=_STATIC), name="static")
     app.add_middleware(_Guard, token=settings.token)
     return app
 

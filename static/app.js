@@ -1,0 +1,117 @@
+// LfD Studio page: the embedded 3D view, the session bar and the panels. Plain ES
+// modules, no build step; it talks only to this server's REST API.
+
+import { api, attachHelp, hasToken, setToken } from "./js/api.js";
+import { $, guarded, h, num, showError } from "./js/dom.js";
+import { initDemos, loadDemos } from "./js/demos.js";
+import { initExperiments, loadExperiments } from "./js/experiments.js";
+import { initModels, loadModels } from "./js/models.js";
+import { initRuns, loadRuns } from "./js/runs.js";
+import { on, setSession, state } from "./js/state.js";
+
+let sampleWasPending = false;
+
+const plural = (n, word) => `${n} ${word}${n === 1 ? "" : "s"}`;
+
+async function loadSessions(select) {
+  const sessions = await api("/api/sessions");
+  if (!sessions.some((s) => s.name === state.session)) state.session = sessions.length ? sessions[0].name : "sample";
+  const picker = $("#session-select");
+  picker.replaceChildren(
+    ...sessions.map((s) =>
+      h("option", { value: s.name, selected: s.name === (select || state.session) },
+        `${s.name} (${plural(s.demonstrations, "demo")}, ${plural(s.models, "model")}, ${plural(s.runs, "run")})`),
+    ),
+  );
+  return sessions;
+}
+
+async function createSession(event) {
+  event.preventDefault();
+  const input = $("#session-name");
+  await guarded(event.submitter, $("#session-error"), async () => {
+    const s = await api("/api/sessions", { json: { name: input.value.trim() } });
+    input.value = "";
+    await loadSessions(s.name);
+    setSession(s.name);
+  });
+}
+
+/** The health line: simulation state, real-time ratio, sample synthesis; the viewer URL. */
+async function health(first) {
+  let hlt;
+  try {
+    hlt = await api("/api/health");
+  } catch (err) {
+    $("#health").replaceChildren(h("span", { class: "dot bad" }), "server unreachable");
+    return;
+  }
+  const sim = hlt.sim || {};
+  const sample = hlt.sample || {};
+  const parts = [h("span", { class: `dot ${hlt.status === "ok" ? "ok" : "bad"}` }), `sim ${sim.mode || "?"}`,
+    h("span", { class: "muted" }, ` · real time ×${num(sim.ratio, 2)}`)];
+  if (["pending", "running"].includes(sample.status)) {
+    sampleWasPending = true;
+    parts.push(h("span", { class: "warn" }, ` · synthesising sample demonstrations ${Math.round(100 * (sample.progress || 0))} %`));
+  } else if (sampleWasPending) {
+    sampleWasPending = false;
+    if (state.session === "sample") loadDemos();
+  }
+  $("#health").replaceChildren(...parts);
+  if (first) {
+    viewer(hlt.urls && hlt.urls.viser);
+    if (hlt.auth_required && !hasToken()) $("#token-form").hidden = false;
+  }
+}
+
+function viewer(url) {
+  const frame = $("#viewer");
+  const note = $("#viewer-note");
+  if (!url) {
+    frame.hidden = true;
+    note.textContent = "The 3D view is not running on this server.";
+    note.hidden = false;
+    $("#viewer-link").hidden = true;
+    return;
+  }
+  frame.src = url;
+  $("#viewer-link").href = url;
+}
+
+async function main() {
+  initDemos();
+  initModels();
+  initRuns();
+  initExperiments();
+  $("#session-create").addEventListener("submit", createSession);
+  $("#session-select").addEventListener("change", (e) => setSession(e.target.value));
+  // a studio bound off loopback needs its token on every change: ask once, again on a 401
+  $("#token-form").addEventListener("submit", (e) => {
+    e.preventDefault();
+    setToken($("#token-input").value.trim());
+    $("#token-input").value = "";
+    $("#token-form").hidden = hasToken();
+  });
+  window.addEventListener("lfd-unauthorized", () => {
+    setToken(null);
+    $("#token-form").hidden = false;
+  });
+  const refreshSessions = () => loadSessions().catch((err) => showError($("#session-error"), err));
+  on("session", refreshSessions);
+  on("demos", refreshSessions);
+  on("models", refreshSessions);
+  on("runs", refreshSessions);
+  await health(true);
+  setInterval(() => health(false), 2000);
+  try {
+    await loadSessions();
+  } catch (err) {
+    showError($("#session-error"), err);
+  }
+  await Promise.all([loadDemos(), loadModels()]);
+  await Promise.all([loadRuns(), loadExperiments()]);
+  attachHelp();
+  document.body.dataset.ready = "1";
+}
+
+main();
