@@ -17,8 +17,10 @@ malformed JSON body                                   400     ``malformed_json``
 ``NotFound`` (store)                                  404     ``not_found``
 ``HandleNotHeld``, ``RecorderError``, ``Conflict``,    409     snake case of the class
 ``AlreadyExists``, ``InvalidRecord``
+``Unauthorized``                                      401     ``unauthorized``
 ``PayloadTooLarge``                                   413     ``payload_too_large``
 ``UnsupportedMediaType``                              415     ``unsupported_media_type``
+``Busy`` (a job lane is full; ``Retry-After``)         429     ``busy``
 ``StoreUnavailable``, ``ServiceUnavailable``           503     snake case of the class
 anything else                                         500     ``internal_error``
 ====================================================  ======  =========================
@@ -44,6 +46,7 @@ log = logging.getLogger("lfd_studio.api")
 __all__ = [
     "ApiError",
     "BadRequest",
+    "Busy",
     "Conflict",
     "MalformedJson",
     "Missing",
@@ -52,6 +55,7 @@ __all__ = [
     "Unauthorized",
     "Unprocessable",
     "UnsupportedMediaType",
+    "error_json",
     "error_response",
     "install_error_handler",
 ]
@@ -66,6 +70,11 @@ class ApiError(Exception):
     def __init__(self, detail: str) -> None:
         super().__init__(detail)
         self.detail = detail
+
+    @property
+    def headers(self) -> dict[str, str] | None:
+        """Extra response headers (``WWW-Authenticate``, ``Retry-After``)."""
+        return None
 
 
 class BadRequest(ApiError):
@@ -83,6 +92,10 @@ class Unauthorized(ApiError):
 
     status = 401
     code = "unauthorized"
+
+    @property
+    def headers(self) -> dict[str, str] | None:
+        return {"WWW-Authenticate": "Bearer"}
 
 
 class Missing(ApiError):
@@ -111,6 +124,21 @@ class UnsupportedMediaType(ApiError):
 
     status = 415
     code = "unsupported_media_type"
+
+
+class Busy(ApiError):
+    """A bounded job lane is full: nothing was started; retry after ``retry_after_s``."""
+
+    status = 429
+    code = "busy"
+
+    def __init__(self, detail: str, retry_after_s: int = 5) -> None:
+        super().__init__(detail)
+        self.retry_after_s = retry_after_s
+
+    @property
+    def headers(self) -> dict[str, str] | None:
+        return {"Retry-After": str(self.retry_after_s)}
 
 
 class Unprocessable(ApiError):
@@ -191,7 +219,15 @@ async def _handle(request: Request, exc: Exception) -> JSONResponse:
     status, code, detail = error_response(exc)
     if status >= 500 and not isinstance(exc, ApiError | StoreError):
         log.error("%s %s failed", request.method, request.url.path, exc_info=exc)
-    headers = {"WWW-Authenticate": "Bearer"} if status == 401 else None
+    return error_json(exc)
+
+
+def error_json(exc: BaseException) -> JSONResponse:
+    """The ``{"error", "detail"}`` response of ``exc`` (with its headers, e.g. Retry-After)."""
+    status, code, detail = error_response(exc)
+    headers = exc.headers if isinstance(exc, ApiError) else None
+    if status == 401 and headers is None:
+        headers = {"WWW-Authenticate": "Bearer"}
     return JSONResponse({"error": code, "detail": detail}, status_code=status, headers=headers)
 
 

@@ -6,7 +6,8 @@
   recording's ``finish`` always lands after its last chunk.
 * :class:`Jobs`: named lanes ("learn", "synth", "run", "experiment"), each a
   small thread pool with a bounded queue; a lane that is full answers
-  :class:`~app.errors.Conflict`. Every :class:`Job` carries a stage and a
+  :class:`~app.errors.Busy` (429 with ``Retry-After``: nothing was started,
+  no thread is added). Every :class:`Job` carries a stage and a
   progress fraction that the API reports while it works.
 
 Worker threads that need a simulated cell (headless runs, synthesis, dry
@@ -26,7 +27,7 @@ from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
-from app.errors import Conflict, ServiceUnavailable
+from app.errors import Busy, ServiceUnavailable
 
 log = logging.getLogger("lfd_studio.jobs")
 
@@ -188,19 +189,11 @@ class Jobs:
         """Run ``fn(job)`` in lane ``kind``; its return value becomes ``job.result``.
 
         Raises:
-            Conflict: the lane already has as many jobs as it can hold.
+            Busy: the lane already has as many jobs as it can hold.
             ServiceUnavailable: the studio is shutting down.
         """
-        workers, waiting = self._lanes[kind]
         with self._lock:
-            if self._closed:
-                raise ServiceUnavailable("the studio is shutting down; no new background work")
-            busy = [j for j in self._jobs.values() if j.kind == kind and j.active]
-            if len(busy) >= workers + waiting:
-                raise Conflict(
-                    f"the {kind} lane is full ({len(busy)} job(s) queued or running, at most "
-                    f"{workers + waiting}); wait for job {busy[0].id} to finish"
-                )
+            self._check_room(kind)
             job = Job(id=next(self._ids), kind=kind, ref=dict(ref or {}))
             self._jobs[job.id] = job
             self._prune()
@@ -215,10 +208,30 @@ class Jobs:
 
     def has_room(self, kind: str) -> bool:
         """Whether :meth:`submit` would accept a job in lane ``kind`` now."""
-        workers, waiting = self._lanes[kind]
+        try:
+            self.check_room(kind)
+        except (Busy, ServiceUnavailable):
+            return False
+        return True
+
+    def check_room(self, kind: str) -> None:
+        """Raise what :meth:`submit` would raise now in lane ``kind`` (Busy, ServiceUnavailable)."""
         with self._lock:
-            busy = sum(1 for j in self._jobs.values() if j.kind == kind and j.active)
-        return not self._closed and busy < workers + waiting
+            self._check_room(kind)
+
+    def _check_room(self, kind: str) -> None:
+        """(Under the lock.) The lane's bound: ``workers`` running plus ``waiting`` queued."""
+        if self._closed:
+            raise ServiceUnavailable("the studio is shutting down; no new background work")
+        workers, waiting = self._lanes[kind]
+        busy = [j for j in self._jobs.values() if j.kind == kind and j.active]
+        if len(busy) >= workers + waiting:
+            running = sum(1 for j in busy if j.status == "running")
+            raise Busy(
+                f"busy: {len(busy)} {kind} job(s) queued or running ({running} running), at "
+                f"most {workers + waiting}; retry later (job {busy[0].id} is the oldest)",
+                retry_after_s=5,
+            )
 
     def _run(self, job: Job, fn: Callable[[Job], Any]) -> Any:
         if job.stop_event.is_set():

@@ -10,17 +10,26 @@
   latch``) and one row per sample, floats as shortest round-trip reprs.
 
 Units as in :data:`sim.demonstration.ARRAY_FIELDS`: s, m, N, N m, wxyz.
+
+Every reader refuses, before building anything, a file with more than
+:data:`app.limits.MAX_SAMPLES` samples (413), an ``.npz`` that would expand
+beyond :data:`app.limits.MAX_NPZ_BYTES` (413), arrays that do not hold real
+numbers and metadata of the wrong types (422 ``invalid_demonstration``), so a
+corrupt, truncated or hostile file is one clear error, never a 500.
 """
 
 from __future__ import annotations
 
 import io
 import json
+import math
+import zipfile
 from typing import Any
 
 import numpy as np
 
-from app.errors import MalformedJson
+from app import limits
+from app.errors import MalformedJson, PayloadTooLarge
 from sim.demonstration import ARRAY_FIELDS, Demonstration
 from sim.errors import InvalidDemonstration
 
@@ -55,16 +64,70 @@ def from_json(obj: Any) -> Demonstration:
     if obj.get("format", FORMAT) != FORMAT:
         raise InvalidDemonstration(f"format must be {FORMAT!r}, got {obj.get('format')!r}")
     meta = obj.get("metadata", {})
-    if not isinstance(meta, dict):
-        raise InvalidDemonstration("metadata must be a JSON object")
     arrays: dict[str, np.ndarray] = {}
     for name, value in obj["arrays"].items():
         if name not in ARRAY_FIELDS:
             raise InvalidDemonstration(f"unknown array {name!r}; allowed: {list(ARRAY_FIELDS)}")
+        if isinstance(value, list):
+            check_samples(len(value))
         try:
             arrays[name] = np.asarray(value, dtype=np.float64)
         except (TypeError, ValueError) as exc:
             raise InvalidDemonstration(f"array {name!r} is not numeric: {exc}") from exc
+    return _build(arrays, meta)
+
+
+def check_samples(samples: int) -> None:
+    """413 beyond :data:`app.limits.MAX_SAMPLES` samples in one demonstration."""
+    if samples > limits.MAX_SAMPLES:
+        raise PayloadTooLarge(
+            f"the demonstration has {samples} samples; at most {limits.MAX_SAMPLES} are "
+            "accepted per demonstration"
+        )
+
+
+#: Metadata keys the readers use, with the JSON types each accepts.
+_META_TYPES: dict[str, tuple[type, ...]] = {
+    "rate": (int, float),
+    "scale": (int, float),
+    "success": (bool,),
+    "complete": (bool,),
+    "source": (str, type(None)),
+    "seed": (int, type(None)),
+    "meta": (dict,),
+}
+
+
+def check_metadata(meta: Any) -> dict[str, Any]:
+    """``meta`` if it is an object whose known keys have the right types (finite numbers,
+    booleans, a short source name, an integer seed); else :class:`InvalidDemonstration`."""
+    if not isinstance(meta, dict):
+        raise InvalidDemonstration(f"metadata must be a JSON object, got {type(meta).__name__}")
+    for key, kinds in _META_TYPES.items():
+        if key not in meta:
+            continue
+        value = meta[key]
+        numeric = kinds[0] is int and bool not in kinds
+        if not isinstance(value, kinds) or (numeric and isinstance(value, bool)):
+            names = " or ".join("null" if k is type(None) else k.__name__ for k in kinds)
+            raise InvalidDemonstration(
+                f"metadata {key!r} must be {names}, got {type(value).__name__} {value!r:.40}"
+            )
+        if key in ("rate", "scale") and not (math.isfinite(value) and value > 0):
+            raise InvalidDemonstration(f"metadata {key!r} must be a positive number, got {value}")
+        if key == "seed" and value is not None and not 0 <= value < 2**63:
+            raise InvalidDemonstration(f"metadata 'seed' must be within [0, 2**63), got {value}")
+        if key == "source" and value is not None and not 0 < len(value) <= 100:
+            raise InvalidDemonstration("metadata 'source' must have 1 to 100 characters")
+    return meta
+
+
+def _build(arrays: dict[str, np.ndarray], meta: Any) -> Demonstration:
+    """The demonstration of checked arrays and metadata (shapes, NaN, time order: 422)."""
+    meta = check_metadata(meta)
+    for arr in arrays.values():
+        if arr.ndim >= 1:
+            check_samples(int(arr.shape[0]))
     return Demonstration.from_arrays(arrays, _with_rate(meta, arrays))
 
 
@@ -97,10 +160,14 @@ def from_csv(text: str) -> Demonstration:
         i += 1
     if i >= len(lines):
         raise InvalidDemonstration("the CSV has no header line")
+    rows = sum(1 for line in lines[i + 1 :] if line.strip())
+    check_samples(rows)
     header = [c.strip() for c in lines[i].split(",")]
     want = csv_columns()
     if header != want:
         raise InvalidDemonstration(f"the CSV header must be exactly {','.join(want)}")
+    if rows < 2:
+        raise InvalidDemonstration(f"the CSV has {rows} data rows; a demonstration needs 2")
     try:
         table = np.loadtxt(io.StringIO("\n".join(lines[i + 1 :])), delimiter=",", ndmin=2)
     except ValueError as exc:
@@ -114,13 +181,57 @@ def from_csv(text: str) -> Demonstration:
         block = table[:, col : col + width]
         arrays[name] = block[:, 0] if not tail else block.reshape(-1, *tail)
         col += width
-    if not isinstance(meta, dict):
-        raise InvalidDemonstration("the CSV metadata must be a JSON object")
-    return Demonstration.from_arrays(arrays, _with_rate(meta, arrays))
+    return _build(arrays, meta)
 
 
 def from_npz(data: bytes) -> Demonstration:
-    return Demonstration.from_npz_bytes(data)
+    """An ``.npz`` as :meth:`~sim.demonstration.Demonstration.to_npz_bytes` writes it.
+
+    Each member's ``.npy`` header is read first: more than
+    :data:`app.limits.MAX_SAMPLES` samples or more than
+    :data:`app.limits.MAX_NPZ_BYTES` in all is a 413 before any array is loaded;
+    a truncated or corrupt archive, pickled objects or non-numeric arrays are 422."""
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as zf:
+            budget = limits.MAX_NPZ_BYTES
+            for member in zf.infolist():
+                with zf.open(member) as fp:
+                    version = np.lib.format.read_magic(fp)
+                    shape, _, dtype = (
+                        np.lib.format.read_array_header_1_0(fp)
+                        if version == (1, 0)
+                        else np.lib.format.read_array_header_2_0(fp)
+                    )
+                name = member.filename.removesuffix(".npy")
+                if name != "metadata" and dtype.kind not in "biuf":
+                    raise InvalidDemonstration(
+                        f"array {name!r} must hold real numbers, got dtype {dtype}"
+                    )
+                if name != "metadata" and shape:
+                    check_samples(int(shape[0]))
+                budget -= math.prod(shape) * dtype.itemsize
+                if budget < 0:
+                    raise PayloadTooLarge(
+                        f"the .npz expands to more than {limits.MAX_NPZ_BYTES} bytes, the "
+                        "most accepted"
+                    )
+            with np.load(io.BytesIO(data), allow_pickle=False) as z:
+                arrays = {k: np.asarray(z[k], dtype=np.float64) for k in z.files if k != "metadata"}
+                raw = str(z["metadata"]) if "metadata" in z.files else "{}"
+    except (InvalidDemonstration, PayloadTooLarge):
+        raise
+    except zipfile.BadZipFile as exc:
+        raise InvalidDemonstration(
+            f"not a readable demonstration .npz file (truncated, corrupt or not a zip "
+            f"archive): {exc}"
+        ) from exc
+    except Exception as exc:  # ValueError, KeyError, EOFError, zlib.error...
+        raise InvalidDemonstration(f"not a readable demonstration .npz file: {exc}") from exc
+    try:
+        meta = json.loads(raw)
+    except json.JSONDecodeError as exc:
+        raise InvalidDemonstration(f"the .npz metadata is not JSON: {exc}") from exc
+    return _build(arrays, meta)
 
 
 def parse_json_bytes(data: bytes) -> Demonstration:

@@ -10,6 +10,7 @@ from fastapi import APIRouter, Query, Request, status
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, Response
 
+from app import limits
 from app.api import demo_formats
 from app.api.context import Studio, StudioDep
 from app.errors import Conflict, PayloadTooLarge, UnsupportedMediaType
@@ -19,8 +20,6 @@ from sim.demonstration import Demonstration
 
 router = APIRouter(prefix="/api/demos", tags=["demonstrations"])
 
-#: Largest demonstration upload [bytes].
-MAX_UPLOAD = 64 * 1024 * 1024
 _NPZ_TYPES = ("application/octet-stream", "application/x-npz", "application/zip")
 _IMPORT_BODY = {
     "requestBody": {
@@ -65,15 +64,16 @@ async def import_demo(
     session: Annotated[str, Query(description="session name")] = SESSION_DEFAULT,
     name: Annotated[str | None, Query(min_length=1, max_length=100)] = None,
 ) -> dict[str, Any]:
-    """The body's ``Content-Type`` says the format; 413 above 64 MiB, 415 for another type,
-    422 when the arrays are malformed (shapes, NaN, non-increasing time)."""
+    """The body's ``Content-Type`` says the format; 413 above 64 MiB or 200,000 samples
+    (an ``.npz`` may expand to at most ~39 MB), 415 for another type, 422 when the file
+    is corrupt or truncated or its arrays are malformed (shapes, NaN, non-increasing time)."""
     kind = request.headers.get("content-type", "").split(";")[0].strip().lower()
     if kind not in ("application/json", "text/csv", *_NPZ_TYPES):
         raise UnsupportedMediaType(
             f"Content-Type {kind or '(none)'!r} is not a demonstration format; use "
             "application/json, text/csv or application/octet-stream (.npz)"
         )
-    data = await _read_limited(request, MAX_UPLOAD)
+    data = await _read_limited(request, limits.MAX_UPLOAD)
 
     def parse_and_store() -> dict[str, Any]:
         session_id = st.session_id(session)
@@ -111,7 +111,8 @@ async def _read_limited(request: Request, limit: int) -> bytes:
 def synthesize_demos(body: SynthesizeIn, st: StudioDep) -> dict[str, Any]:
     """The scripted human-like demonstrator drives the same haptic path as a person,
     headless in a worker's own cell (not the live one). Poll ``GET /api/jobs/{id}``;
-    its result lists the new demonstration ids."""
+    its result lists the new demonstration ids. 429 ``busy`` when the synthesis lane is
+    full (1 running, 4 waiting)."""
     session_id = st.session_id(body.session)
     job = st.jobs.submit(
         "synth",

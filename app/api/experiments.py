@@ -17,7 +17,6 @@ from fastapi import APIRouter, Query, status
 from app.api.context import StudioDep
 from app.api.models import load_model
 from app.api.runs import run_out
-from app.errors import Conflict
 from app.jobs import Job
 from app.schemas import RunOut, VibrationIn
 
@@ -73,12 +72,11 @@ def vibration(body: VibrationIn, st: StudioDep) -> dict[str, Any]:
     """At each frequency [Hz] with amplitude [mm]: one insertion with admittance control
     and one with impedance only. Poll ``GET /api/experiments/{id}``; the outcome's
     ``rows`` are Table 1 (average Fx, Fy, Fz [N] over the insertion, peak |F| [N],
-    success, stop, classification). 409 while another experiment is running."""
+    success, stop, classification). 429 ``busy`` while another experiment is running."""
     info, model = load_model(st, body.model_id)
     session_id = info["session_id"] if body.session is None else st.session_id(body.session)
     with st.control:
-        if not st.jobs.has_room("experiment"):
-            raise Conflict("an experiment is already running; wait for it to finish")
+        st.jobs.check_room("experiment")  # 429 busy: one experiment at a time
         run_id = st.store.runs.create(
             session_id, kind="experiment", model_id=body.model_id, params=body.model_dump()
         )

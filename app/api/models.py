@@ -13,6 +13,7 @@ from typing import Annotated, Any
 import numpy as np
 from fastapi import APIRouter, Query, Response, status
 
+from app import limits
 from app.api.context import Studio, StudioDep
 from app.errors import Conflict, Unprocessable
 from app.jobs import Job, worker_cell
@@ -80,8 +81,12 @@ def model_out(st: Studio, info: dict[str, Any], *, rate_hz: float | None = None)
 
 def _decimated(arrays: dict[str, np.ndarray], rate_hz: float) -> dict[str, Any]:
     t = arrays["t"]
-    dt = float(t[1] - t[0]) if t.shape[0] > 1 else 1.0
-    stride = max(1, round(1.0 / (rate_hz * dt)))
+    n = int(t.shape[0])
+    dt = float(t[1] - t[0]) if n > 1 else 1.0
+    # A tiny rate_hz (down to 5e-324) must not divide by zero or overflow: at most one
+    # sample per stride of the whole reference (plus the last one).
+    per_sample = rate_hz * dt
+    stride = n if per_sample <= 0 or 1.0 / per_sample >= n else max(1, round(1.0 / per_sample))
     idx = np.arange(0, t.shape[0], stride)
     if idx[-1] != t.shape[0] - 1:
         idx = np.append(idx, t.shape[0] - 1)
@@ -104,7 +109,9 @@ def create_model(body: LearnIn, st: StudioDep, response: Response) -> dict[str, 
     """SMMD-DTW alignment with ``clusters`` phases, GMM with ``components`` Gaussians, GMR
     reference at 1 kHz; returns the reference (decimated to 50 Hz), its covariance, the
     expected force, the quality report and the dry-run verdict. 422 for fewer than 2 or
-    repeated ids, or demonstrations the method cannot use; 404 for unknown ids."""
+    repeated ids, or demonstrations the method cannot use (also one longer than
+    ``limits.MAX_SAMPLES`` samples); 404 for unknown ids; 429 ``busy`` when the learning
+    lane is full (1 learning, 4 waiting)."""
     ids = list(body.demo_ids)
     if len(set(ids)) != len(ids):
         raise Unprocessable(f"demo_ids must be distinct, got {ids}")
@@ -112,6 +119,11 @@ def create_model(body: LearnIn, st: StudioDep, response: Response) -> dict[str, 
     for info in infos:
         if info["recording"]:
             raise Conflict(f"demonstration {info['id']} is still being recorded")
+        if info["samples"] > limits.MAX_SAMPLES:
+            raise Unprocessable(
+                f"demonstration {info['id']} has {info['samples']} samples; learning accepts "
+                f"at most {limits.MAX_SAMPLES} per demonstration"
+            )
         if not info["complete"] and not body.allow_incomplete:
             raise Unprocessable(
                 f"demonstration {info['id']} is incomplete (stopped or interrupted before the "
@@ -125,8 +137,7 @@ def create_model(body: LearnIn, st: StudioDep, response: Response) -> dict[str, 
         "allow_incomplete": body.allow_incomplete,
     }
     with st.control:
-        if not st.jobs.has_room("learn"):
-            raise Conflict("the learning lane is full; wait for the models being learned")
+        st.jobs.check_room("learn")  # 429 busy: nothing is created when the lane is full
         model_id = st.store.models.create_pending(session_id, ids, params)
         job = st.jobs.submit(
             "learn", lambda job: _learn(st, job, model_id, ids, cfg), ref={"model_id": model_id}

@@ -4,18 +4,24 @@ A recording is a store row in ``recording`` state from the first instant;
 the simulation thread's recorder streams a chunk every 0.5 s to the store
 writer (a crash keeps what was written: the next start turns it into an
 ``incomplete`` demonstration). Stopping queues the final demonstration
-behind the last chunk and answers with its summary.
+behind the last chunk and answers with its summary. A recording stops by
+itself about a second before :data:`app.limits.MAX_SAMPLES` samples (kept
+like any stopped recording, with a warning in the log), so a forgotten
+recording cannot grow without bound.
 """
 
 from __future__ import annotations
 
 import logging
+import threading
+from concurrent.futures import Future
 from typing import TYPE_CHECKING, Any
 
 from fastapi import APIRouter, status
 
+from app import limits
 from app.api.context import StudioDep
-from app.errors import Conflict
+from app.errors import ApiError, Conflict
 from app.schemas import DemoOut, RecordingStartIn
 from sim.demonstration import Demonstration
 from sim.errors import RecorderError
@@ -32,6 +38,16 @@ class RecordingService:
 
     def __init__(self, studio: Studio) -> None:
         self._studio = studio
+        #: Chunks of the current recording the store refused (full, read-only...) and
+        #: the last reason: shown by GET /api/recordings, so it is not a silent loss.
+        self.unsaved_chunks = 0
+        self.store_error: str | None = None
+
+    def _chunk_written(self, fut: Future[Any]) -> None:
+        exc = fut.exception()
+        if exc is not None:
+            self.unsaved_chunks += 1
+            self.store_error = str(exc)
 
     def start(self, body: RecordingStartIn) -> dict[str, Any]:
         st = self._studio
@@ -46,9 +62,25 @@ class RecordingService:
                 name=body.name,
             )
             writer = st.writer
+            samples = [0]
+            # Stop when the next second of samples could pass the limit (chunks: 0.5 s).
+            at_most = max(2, limits.MAX_SAMPLES - int(body.rate_hz))
+
+            self.unsaved_chunks, self.store_error = 0, None
 
             def on_chunk(arrays: dict[str, Any]) -> None:
-                writer.submit(demos.append_chunk, demo_id, arrays)
+                writer.submit(demos.append_chunk, demo_id, arrays).add_done_callback(
+                    self._chunk_written
+                )
+                before = samples[0]
+                samples[0] += len(arrays["t"])
+                if before < at_most <= samples[0]:  # once (in the simulation thread)
+                    threading.Thread(
+                        target=self._stop_at_limit,
+                        args=(demo_id, samples[0]),
+                        name="lfd-recording-limit",
+                        daemon=True,
+                    ).start()
 
             def on_shutdown(demo: Demonstration | None) -> None:
                 if demo is None:
@@ -69,12 +101,26 @@ class RecordingService:
                 raise
             return demos.info(demo_id)
 
-    def stop(self) -> dict[str, Any]:
+    def _stop_at_limit(self, demo_id: int, samples: int) -> None:
+        if self._studio.sim.recording_id != demo_id:
+            return
+        log.warning(
+            "recording %d reached %d samples (at most %d per demonstration): stopping it",
+            demo_id,
+            samples,
+            limits.MAX_SAMPLES,
+        )
+        try:
+            self.stop(demo_id)
+        except (ApiError, RecorderError) as exc:  # stopped meanwhile by the user, or too short
+            log.info("recording %d: the automatic stop found %s", demo_id, exc)
+
+    def stop(self, only: int | None = None) -> dict[str, Any]:
         st = self._studio
         demos = st.store.demonstrations
         with st.control:
             demo_id = st.sim.recording_id
-            if demo_id is None:
+            if demo_id is None or (only is not None and demo_id != only):
                 raise Conflict("nothing is being recorded; POST /api/recordings/start first")
             try:
                 demo_id, demo = st.sim.stop_recording()
@@ -106,5 +152,13 @@ def stop_recording(st: StudioDep) -> dict[str, Any]:
 
 @router.get("", summary="The recording in progress, if any")
 def current_recording(st: StudioDep) -> dict[str, Any]:
+    """``{recording, demo_id, samples, rate_hz, duration_s}``; with ``unsaved_chunks`` and
+    ``store_error`` when the store refused some of its chunks (full, read-only)."""
     rec = st.sim.snapshot().recording
-    return {"recording": rec is not None, **(rec or {})}
+    out: dict[str, Any] = {"recording": rec is not None, **(rec or {})}
+    if rec is not None and st.recordings.unsaved_chunks:
+        # Still recorded in memory (kept at stop if the store takes it then), but not
+        # crash-safe: the store refused these chunks.
+        out["unsaved_chunks"] = st.recordings.unsaved_chunks
+        out["store_error"] = st.recordings.store_error
+    return out

@@ -99,8 +99,8 @@ class RunService:
                 )
             if body.realtime:
                 st.sim.check_idle("executing a run")
-            elif not st.jobs.has_room("run"):
-                raise Conflict("the run lane is busy; wait for the headless run to finish")
+            else:
+                st.jobs.check_room("run")  # 429 busy when the lane is full
             run_id = st.store.runs.create(
                 session_id, kind="run", model_id=body.model_id, params=params
             )

@@ -9,6 +9,7 @@ from typing import Any
 from fastapi import APIRouter
 from fastapi.responses import FileResponse, HTMLResponse, Response
 
+from app import limits
 from app.api.context import Studio, StudioDep
 from app.schemas import StateOut
 
@@ -65,6 +66,10 @@ def health(st: StudioDep) -> dict[str, Any]:
             "recovered": st.store.recovery.as_dict(),
         },
         "sample": st.sample.as_dict(),
+        # The page asks for the token once when this is true (then sends
+        # "Authorization: Bearer <token>" with every POST/PUT/DELETE).
+        "auth_required": st.settings.token is not None,
+        "limits": limits.describe(),
         "urls": {"api": st.api_url, "docs": _join(st.api_url, "/docs"), "viser": st.viser_url},
     }
 

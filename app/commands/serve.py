@@ -5,6 +5,11 @@ exit code 2), binds the API port, then runs uvicorn with the app of
 :func:`app.server.create_app`; Ctrl-C or SIGTERM stop it cleanly (an
 executing run ends ``stopped``, an open recording is kept, every queued write
 lands). Port 0 picks a free port; the URLs printed are the real ones.
+
+Off loopback it refuses to start without a token, and says once started that
+the 3-D view's port has no authentication. ``LFD_STUDIO_MAX_STORE_MB`` caps
+the store's size: a write past it is refused with a 503 ``store_full`` (and
+rolled back) instead of filling the disk.
 """
 
 from __future__ import annotations
@@ -18,6 +23,9 @@ import sys
 
 from app.server import TOKEN_ENV, Settings, create_app
 from app.store import Store, StoreError, resolve_data_dir
+
+#: Optional cap on the store's size [MB] (a positive number).
+MAX_STORE_ENV = "LFD_STUDIO_MAX_STORE_MB"
 
 
 def _fail(message: str) -> int:
@@ -58,6 +66,12 @@ def _announce(st: object, data_dir: object) -> None:
             f"incomplete demonstrations, {len(rec.models)} model(s) and {len(rec.runs)} "
             "run(s) marked interrupted"
         )
+    if not st.settings.loopback:
+        lines.append(
+            f"  warning: {st.settings.host} is not loopback. The REST API needs the token for "
+            "every change, but the 3D view has no authentication: anyone who reaches its port "
+            "can watch and use its panel and gizmo (see README, Security)"
+        )
     if st.sample.status != "skipped":
         lines.append("  first start: synthesising the 'sample' session (6 demonstrations)")
     lines.append("Press Ctrl-C to stop.")
@@ -85,8 +99,15 @@ def main(args: argparse.Namespace) -> int:
     for name, port in (("--port", args.port), ("--viser-port", args.viser_port)):
         if not 0 <= port <= 65535:
             return _fail(f"{name} must be within [0, 65535], got {port}")
+    max_mb = os.environ.get(MAX_STORE_ENV, "").strip()
     try:
-        store = Store.open(data_dir)
+        max_bytes = int(float(max_mb) * 1e6) if max_mb else None
+    except (ValueError, OverflowError):  # not a number, NaN, inf
+        max_bytes = -1
+    if max_bytes is not None and max_bytes <= 0:
+        return _fail(f"{MAX_STORE_ENV} must be a positive number of megabytes, got {max_mb!r}")
+    try:
+        store = Store.open(data_dir, max_bytes=max_bytes)
     except StoreError as exc:
         return _fail(str(exc))
     try:

@@ -12,6 +12,8 @@ from app.store._codec import decode_array
 from app.store.errors import InvalidRecord, NotFound
 
 MAX_NAME = 100
+#: SQLite's INTEGER range: a row id outside it cannot exist (and cannot be bound).
+_ID_RANGE = (-(2**63), 2**63 - 1)
 
 
 def now() -> float:
@@ -38,8 +40,11 @@ def check_kind(value: object, what: str, allowed: tuple[str, ...]) -> str:
 
 
 def require(conn: sqlite3.Connection, table: str, kind: str, row_id: object) -> sqlite3.Row:
-    """The row ``row_id`` of ``table``, or :class:`NotFound` naming ``kind`` and the id."""
+    """The row ``row_id`` of ``table``, or :class:`NotFound` naming ``kind`` and the id
+    (also for an id beyond SQLite's 64-bit range, which no row can have)."""
     if isinstance(row_id, bool) or not isinstance(row_id, int):
+        raise NotFound(kind, row_id)
+    if not _ID_RANGE[0] <= row_id <= _ID_RANGE[1]:
         raise NotFound(kind, row_id)
     row = conn.execute(f"SELECT * FROM {table} WHERE id = ?", (row_id,)).fetchone()
     if row is None:

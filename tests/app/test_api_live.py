@@ -155,7 +155,7 @@ def test_vibration_experiment_in_the_background(inproc, trained):
     assert r.status_code == 202, r.text
     exp_id = r.json()["id"]
     again = client.post("/api/experiments/vibration", json={"model_id": trained["model_id"]})
-    assert again.status_code == 409
+    assert again.status_code == 429 and again.json()["error"] == "busy"  # one at a time
     done = wait_for(
         lambda: client.get(f"/api/experiments/{exp_id}").json(),
         lambda e: not e["active"],

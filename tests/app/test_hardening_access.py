@@ -1,0 +1,186 @@
+"""Access control: a token off loopback, 401 on every change without it, viser on the same
+host, no CORS.
+
+``127.0.0.2`` stands in for "not loopback": it is not one of the names the
+studio treats as loopback (so it needs a token), yet it is an address of the
+loopback interface, so nothing here is reachable from outside the machine.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import httpx
+import pytest
+
+from tests.app.conftest import REPO
+
+TOKEN = "t0k3n-for-the-hardening-tests"
+HOST = "127.0.0.2"
+_URL = re.compile(r"studio:\s+(http://\S+?)/?\s*$", re.M)
+_VISER = re.compile(r"3D view:\s+(http://\S+?)/?\s*$", re.M)
+
+
+def _env(**extra: str) -> dict[str, str]:
+    env = {**os.environ, "LFD_STUDIO_SAMPLE": "0", "PYTHONUNBUFFERED": "1", **extra}
+    for name in ("LFD_STUDIO_DATA", "LFD_STUDIO_TOKEN"):
+        if name not in extra:
+            env.pop(name, None)
+    return env
+
+
+def serve_cmd(*args: str) -> list[str]:
+    return [sys.executable, "-m", "app.cli", "serve", *args]
+
+
+def run_serve(*args: str, env: dict[str, str] | None = None, timeout: float = 60.0):
+    """``lfd-studio serve ARGS`` expected to exit by itself: (exit code, stdout, stderr)."""
+    proc = subprocess.run(
+        serve_cmd(*args),
+        cwd=REPO,
+        env=env or _env(),
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
+    )
+    return proc.returncode, proc.stdout, proc.stderr
+
+
+@pytest.fixture(scope="module")
+def exposed(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, str]]:
+    """A real server on 127.0.0.2 with a token (from LFD_STUDIO_TOKEN)."""
+    data = tmp_path_factory.mktemp("exposed")
+    log_path = data.parent / f"{data.name}.log"
+    with log_path.open("wb") as log:
+        proc = subprocess.Popen(
+            serve_cmd("--host", HOST, "--port", "0", "--viser-port", "0", "--data", str(data)),
+            cwd=REPO,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            env=_env(LFD_STUDIO_TOKEN=TOKEN),
+            start_new_session=True,
+        )
+    try:
+        deadline = time.monotonic() + 90
+        while not _URL.search(log_path.read_text(errors="replace")):
+            assert proc.poll() is None, log_path.read_text(errors="replace")
+            assert time.monotonic() < deadline, "the server did not print its URL"
+            time.sleep(0.1)
+        text = log_path.read_text(errors="replace")
+        yield {
+            "url": _URL.search(text).group(1),
+            "viser": _VISER.search(text).group(1),
+            "log": str(log_path),
+        }
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(10)
+
+
+def test_a_non_loopback_bind_without_a_token_refuses_to_start(tmp_path):
+    for host in ("0.0.0.0", HOST):
+        code, out, err = run_serve("--host", host, "--port", "0", "--data", str(tmp_path / "d"))
+        assert code == 2, (out, err)
+        assert err.strip().count("\n") == 0, err  # one readable line
+        assert "needs a token" in err and "--token" in err and "LFD_STUDIO_TOKEN" in err
+        assert not (tmp_path / "d").exists()  # refused before the store is touched
+
+
+def _placeholder(path: str) -> str:
+    return re.sub(r"\{[^}]+\}", "1", path)
+
+
+def test_every_change_without_the_token_is_401_and_changes_nothing(exposed):
+    url = exposed["url"]
+    assert url.startswith(f"http://{HOST}:")
+    with httpx.Client(base_url=url, timeout=30) as http:
+        health = http.get("/api/health").json()
+        assert health["auth_required"] is True  # what the page asks for the token on
+        before = http.get("/api/diagnostics").json()["store"]
+        paths = http.get("/openapi.json").json()["paths"]
+        changes = [
+            (method.upper(), _placeholder(path))
+            for path, ops in paths.items()
+            for method in ops
+            if method.upper() in ("POST", "PUT", "PATCH", "DELETE")
+        ]
+        assert len(changes) >= 15
+        for auth in (None, "Bearer wrong", f"bearer {TOKEN}x", TOKEN):
+            headers = {"content-type": "application/json"}
+            if auth is not None:
+                headers["authorization"] = auth
+            for method, path in changes:
+                r = http.request(method, path, content=b'{"name": "intruder"}', headers=headers)
+                assert r.status_code == 401, (auth, method, path, r.text)
+                assert r.json()["error"] == "unauthorized"
+                assert "Authorization: Bearer <token>" in r.json()["detail"]
+                assert r.headers["www-authenticate"] == "Bearer"
+        # Checked before the size: a huge body without the token is still a 401.
+        r = http.post("/api/teach/move", content=b"x" * (2 * 1024 * 1024), headers=headers)
+        assert r.status_code == 401
+        assert http.get("/api/diagnostics").json()["store"] == before
+        # Reads need no token; changes with it work.
+        for path in ("/api/state", "/api/sessions", "/api/demos", "/api/runs", "/docs"):
+            assert http.get(path).status_code == 200, path
+        ok = {"authorization": f"Bearer {TOKEN}"}
+        r = http.post("/api/sessions", json={"name": "with the token"}, headers=ok)
+        assert r.status_code == 201, r.text
+        r = http.post("/api/teach/move", content=b"x" * (2 * 1024 * 1024), headers=ok)
+        assert r.status_code == 413  # with the token, the size limit answers
+
+
+def test_viser_binds_the_same_host_and_the_exposure_is_said(exposed):
+    viser = httpx.URL(exposed["viser"])
+    assert viser.host == HOST
+    with socket.create_connection((HOST, viser.port), timeout=5):
+        pass  # listening on the studio's host...
+    with pytest.raises(OSError), socket.create_connection(("127.0.0.1", viser.port), timeout=5):
+        pass  # ...and only there
+    log = Path(exposed["log"]).read_text(errors="replace")
+    assert f"warning: {HOST} is not loopback" in log
+    assert "the 3D view has no authentication" in log
+
+
+def test_a_declared_oversized_body_is_refused_before_it_is_read(exposed):
+    """A raw request announcing 100 MB (and sending none of it) is answered at once."""
+    url = httpx.URL(exposed["url"])
+    with socket.create_connection((url.host, url.port), timeout=10) as sock:
+        sock.sendall(
+            b"POST /api/demos HTTP/1.1\r\nHost: x\r\nContent-Type: text/csv\r\n"
+            + f"Authorization: Bearer {TOKEN}\r\n".encode()
+            + b"Content-Length: 100000000\r\n\r\n"
+        )
+        reply = sock.recv(65536).decode(errors="replace")
+    assert reply.startswith("HTTP/1.1 413"), reply
+    assert "at most 67108864 are accepted" in reply
+
+
+def test_cors_is_closed(inproc):
+    """No Access-Control-* header, to a preflight or to a simple request from another origin:
+    a page elsewhere cannot read the API (nor send it JSON) from a browser."""
+    client, _ = inproc
+    origin = {"origin": "http://evil.example"}
+    preflight = client.options(
+        "/api/sessions",
+        headers={
+            **origin,
+            "access-control-request-method": "POST",
+            "access-control-request-headers": "content-type, authorization",
+        },
+    )
+    assert preflight.status_code in (400, 404, 405)
+    for r in (preflight, client.get("/api/health", headers=origin)):
+        assert not [h for h in r.headers if h.lower().startswith("access-control-")], r.headers
