@@ -7,8 +7,11 @@ sets a starting camera that looks at the jack. The simulation thread calls
 microseconds); the scene's own thread then pushes the newest poses with
 ``update_from_mjdata`` from its private ``MjData`` copy (superseded frames are
 dropped, never queued). ``update_time`` measures that push per frame in CPU
-time (the work, which holds the GIL), ``update_wall`` in wall time. The
-browser issue adds the gizmo, the force arrow, the reference tube and the GUI.
+time (the work, which holds the GIL), ``update_wall`` in wall time.
+Only the visual geoms are shown (mjviser hides geom groups 3-5, where the
+arm's collision meshes live; the sites are hidden too); ``lite`` turns off
+shadows and the environment map for software WebGL. The studio's own
+overlays, the haptic gizmo and the panel are added beside it by :mod:`app.gui`.
 """
 
 from __future__ import annotations
@@ -25,7 +28,34 @@ from app.simthread import Timings
 
 log = logging.getLogger("lfd_studio.scene")
 
-__all__ = ["StudioScene", "start_viser"]
+__all__ = [
+    "CAMERA_DIRECTION",
+    "CAMERA_DISTANCE",
+    "CAMERA_FOV_DEG",
+    "StudioScene",
+    "camera_pose",
+    "start_viser",
+]
+
+
+#: Starting camera: distance from the point it looks at [m], direction from that point
+#: (base frame, unnormalised), vertical FOV. In front of the jack on the latch's (+y) side
+#: and only ~13 degrees above the plug: from higher up, the hand (16 cm wide, its
+#: underside just above the plug's boot) hides the plug.
+CAMERA_DISTANCE = 0.25
+CAMERA_DIRECTION = (0.75, 0.45, 0.2)
+CAMERA_FOV_DEG = 50.0
+#: The camera looks this far above the jack's mouth [m] (between the mouth and the
+#: plug at its home pose 60 mm above it).
+CAMERA_LIFT = 0.03
+
+
+def camera_pose(focus: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Starting camera for a jack mouth at ``focus`` (3,) [m]: (look_at, position), each
+    (3,) [m] in the base frame, framing the plug and the jack ~0.25 m away."""
+    look_at = np.asarray(focus, dtype=float) + np.array([0.0, 0.0, CAMERA_LIFT])
+    direction = np.asarray(CAMERA_DIRECTION, dtype=float)
+    return look_at, look_at + CAMERA_DISTANCE * direction / np.linalg.norm(direction)
 
 
 def start_viser(host: str, port: int) -> viser.ViserServer:
@@ -57,12 +87,15 @@ class StudioScene:
         self.server = server
         self._scene = ViserMujocoScene(server, model, num_envs=1)
         self._scene.camera_tracking_enabled = False
+        self._scene.site_groups_visible = [False] * 6  # sites are markers, not parts
+        self._scene.rebuild_visual_handles()
         if lite:
             server.scene.configure_environment_map(None)
             server.scene.configure_default_lights(True, cast_shadow=False)
-        target = np.zeros(3) if focus is None else np.asarray(focus, dtype=float)
-        server.initial_camera.look_at = target
-        server.initial_camera.position = target + np.array([0.55, -0.45, 0.35])
+        look_at, position = camera_pose(np.zeros(3) if focus is None else focus)
+        server.initial_camera.fov = np.deg2rad(CAMERA_FOV_DEG)
+        server.initial_camera.look_at = look_at
+        server.initial_camera.position = position
         self._data = mujoco.MjData(model)  # this thread's copy, the one mjviser reads
         self._pending: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None
         self._cond = threading.Condition()
