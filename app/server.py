@@ -177,6 +177,11 @@ def create_app(settings: Settings, *, store: Store | None = None) -> FastAPI:
         opened.sessions.ensure(SAMPLE_SESSION)  # the default session of every request
         if settings.sample and first:
             _start_sample(st)
+        gui = None  # the panel, gizmo and overlays inside the 3-D view (app.gui)
+        if st.viser_server is not None:
+            from app.gui import StudioGui
+
+            gui = StudioGui(st)
         app.state.studio = st
         on_ready = getattr(app.state, "on_ready", None)
         if on_ready is not None:
@@ -185,6 +190,8 @@ def create_app(settings: Settings, *, store: Store | None = None) -> FastAPI:
             yield
         finally:
             app.state.studio = None
+            if gui is not None:
+                gui.stop()
             _stop(st)
 
     app = FastAPI(
