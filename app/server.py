@@ -21,13 +21,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from fastapi import FastAPI
-from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
-from starlette.types import ASGIApp, Receive, Scope, Send
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
+from app import limits
 from app.api import ROUTERS
 from app.api.context import SampleStatus, Studio
-from app.errors import error_response, install_error_handler
+from app.errors import error_json, install_error_handler
 from app.jobs import Job
 from app.store import SAMPLE_SESSION, Store
 
@@ -38,10 +38,8 @@ __all__ = ["SAMPLE_ENV", "TOKEN_ENV", "Settings", "create_app"]
 #: Set to "0" to skip the sample session on first start (tests, benchmarks).
 SAMPLE_ENV = "LFD_STUDIO_SAMPLE"
 TOKEN_ENV = "LFD_STUDIO_TOKEN"
-#: Largest request body except demonstration uploads [bytes].
-MAX_BODY = 1024 * 1024
+#: The paths whose bodies may reach app.limits.MAX_UPLOAD (others: MAX_BODY).
 _UPLOAD_PATHS = ("/api/demos",)
-_UPLOAD_MAX = 64 * 1024 * 1024
 _LOOPBACK = ("127.0.0.1", "localhost", "::1")
 #: The studio page's files, served under /static (the page itself at /).
 _STATIC = Path(__file__).resolve().parents[1] / "static"
@@ -216,9 +214,12 @@ def create_app(settings: Settings, *, store: Store | None = None) -> FastAPI:
 
 
 class _Guard:
-    """Pure ASGI middleware: the body size limit (413) and, with a token, bearer auth on
-    changes (401). (Pure ASGI, not ``@app.middleware``: it adds microseconds, not a task
-    per request, to the 50 Hz state polls.)"""
+    """Pure ASGI middleware: with a token, bearer auth on changes (401, checked first, so
+    a request without the token learns nothing else), then the body size limits (413:
+    a declared ``Content-Length`` at once, a chunked body while it arrives). No CORS
+    headers are ever added: browsers keep other origins' pages out. (Pure ASGI, not
+    ``@app.middleware``: it adds microseconds, not a task per request, to the 50 Hz
+    state polls.)"""
 
     def __init__(self, app: ASGIApp, token: str | None) -> None:
         self.app = app
@@ -231,25 +232,59 @@ class _Guard:
         from app.errors import PayloadTooLarge, Unauthorized
 
         headers = dict(scope.get("headers") or ())
-        limit = _UPLOAD_MAX if scope.get("path") in _UPLOAD_PATHS else MAX_BODY
-        declared = headers.get(b"content-length", b"")
-        if declared.isdigit() and int(declared) > limit:
-            exc: Exception = PayloadTooLarge(
-                f"the body has {int(declared)} bytes; at most {limit} are accepted here"
-            )
-            await _error(exc)(scope, receive, send)
-            return
-        if self.token is not None and scope.get("method") not in ("GET", "HEAD", "OPTIONS"):
+        changes = scope.get("method") not in ("GET", "HEAD", "OPTIONS")
+        if self.token is not None and changes:
             if not hmac.compare_digest(headers.get(b"authorization", b""), self.token):
-                exc = Unauthorized(
+                exc: Exception = Unauthorized(
                     "this studio needs its token on every change: send the header "
                     "'Authorization: Bearer <token>' (see --token / LFD_STUDIO_TOKEN)"
                 )
-                await _error(exc)(scope, receive, send)
+                await error_json(exc)(scope, receive, send)
                 return
+        upload = scope.get("path") in _UPLOAD_PATHS
+        limit = limits.MAX_UPLOAD if upload else limits.MAX_BODY
+        declared = headers.get(b"content-length", b"")
+        if declared.isdigit() and int(declared) > limit:
+            exc = PayloadTooLarge(
+                f"the body has {int(declared)} bytes; at most {limit} are accepted here"
+            )
+            await error_json(exc)(scope, receive, send)
+            return
+        if changes and not upload and not declared and b"transfer-encoding" in headers:
+            body = await _read_body(receive, limit)
+            if body is None:
+                exc = PayloadTooLarge(f"the body is larger than {limit} bytes, the most accepted")
+                await error_json(exc)(scope, receive, send)
+                return
+            receive = _replay(body, receive)
         await self.app(scope, receive, send)
 
 
-def _error(exc: Exception) -> JSONResponse:
-    status, code, detail = error_response(exc)
-    return JSONResponse({"error": code, "detail": detail}, status_code=status)
+async def _read_body(receive: Receive, limit: int) -> bytes | None:
+    """A chunked request body, or None as soon as it passes ``limit`` bytes."""
+    chunks, size = [], 0
+    while True:
+        message = await receive()
+        if message["type"] != "http.request":
+            return b"".join(chunks)
+        chunk = message.get("body", b"")
+        size += len(chunk)
+        if size > limit:
+            return None
+        chunks.append(chunk)
+        if not message.get("more_body", False):
+            return b"".join(chunks)
+
+
+def _replay(body: bytes, receive: Receive) -> Receive:
+    """A ``receive`` that hands the app ``body`` at once, then defers to ``receive``."""
+    sent = False
+
+    async def replay() -> Message:
+        nonlocal sent
+        if sent:
+            return await receive()
+        sent = True
+        return {"type": "http.request", "body": body, "more_body": False}
+
+    return replay
