@@ -163,7 +163,13 @@ def test_a_declared_oversized_body_is_refused_before_it_is_read(exposed):
             + f"Authorization: Bearer {TOKEN}\r\n".encode()
             + b"Content-Length: 100000000\r\n\r\n"
         )
-        reply = sock.recv(65536).decode(errors="replace")
+        reply = b""
+        while b"at most" not in reply:  # headers and body may come in separate segments
+            part = sock.recv(65536)
+            if not part:
+                break
+            reply += part
+    reply = reply.decode(errors="replace")
     assert reply.startswith("HTTP/1.1 413"), reply
     assert "at most 67108864 are accepted" in reply
 
