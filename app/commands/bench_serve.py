@@ -73,7 +73,7 @@ def _start_server(data: Path, log: Path, timeout: float = 90.0) -> tuple[Any, st
     raise RuntimeError("the server did not start in time")
 
 
-class _ViserClient:
+class ViserClient:
     """A websocket client in its own thread that counts what viser sends."""
 
     def __init__(self, port: int) -> None:
@@ -150,7 +150,7 @@ def measure(duration: float = DURATION_S) -> dict[str, Any]:
     with tempfile.TemporaryDirectory(prefix="lfd-bench-serve-") as tmp:
         data, log = Path(tmp) / "data", Path(tmp) / "server.log"
         proc, url, viser_port = _start_server(data, log)
-        viewer = _ViserClient(viser_port)
+        viewer = ViserClient(viser_port)
         try:
             with httpx.Client(base_url=url, timeout=30.0) as http:
                 deadline = time.monotonic() + 60.0
@@ -177,7 +177,7 @@ def measure(duration: float = DURATION_S) -> dict[str, Any]:
     return _figures(got, diag, viewer, duration)
 
 
-def _figures(got: dict[str, Any], diag: dict[str, Any], viewer: _ViserClient, duration: float):
+def _figures(got: dict[str, Any], diag: dict[str, Any], viewer: ViserClient, duration: float):
     first, last = got["first"], got["last"]
     wall = last["wall"] - first["wall"]
     ratio = (last["sim_clock"] - first["sim_clock"]) / wall

@@ -26,7 +26,6 @@ thread) reads far below either.
 
 from __future__ import annotations
 
-import asyncio
 import statistics
 import threading
 import time
@@ -37,6 +36,7 @@ import httpx
 import numpy as np
 import pytest
 
+from app.commands.bench_serve import ViserClient
 from tests.app.conftest import wait_job, wait_run
 
 #: Wall time of the learn / execute cycles [s] (the whole test stays under ~3 min).
@@ -56,41 +56,6 @@ def rss_mb(pid: int) -> float:
         if line.startswith("VmRSS:"):
             return int(line.split()[1]) / 1024.0
     raise AssertionError("no VmRSS")
-
-
-class Viewer(threading.Thread):
-    """A websocket client of viser that keeps reading messages until stopped."""
-
-    def __init__(self, url: str) -> None:
-        super().__init__(daemon=True, name="soak-viewer")
-        self.url = url.replace("http://", "ws://")
-        self.messages = 0
-        self.bytes = 0
-        self.error: str | None = None
-        self.stop = threading.Event()
-
-    def run(self) -> None:
-        try:
-            asyncio.run(self._read())
-        except Exception as exc:  # noqa: BLE001 - reported by the test
-            self.error = f"{type(exc).__name__}: {exc}"
-
-    async def _read(self) -> None:
-        import viser
-        import websockets
-
-        async with websockets.connect(
-            self.url,
-            subprotocols=[f"viser-v{viser.__version__}"],  # type: ignore[list-item]
-            max_size=None,
-        ) as ws:
-            while not self.stop.is_set():
-                try:
-                    msg = await asyncio.wait_for(ws.recv(), timeout=0.5)
-                except TimeoutError:
-                    continue
-                self.messages += 1
-                self.bytes += len(msg)
 
 
 class Poller(threading.Thread):
@@ -146,7 +111,8 @@ def test_soak_viewers_polling_and_learn_execute_cycles(server):
     demo_ids = wait_job(http, job["id"])["result"]["demo_ids"]
     learn = {"demo_ids": demo_ids, "clusters": 6, "components": 8}
 
-    viewers = [Viewer(srv.viser_url), Viewer(srv.viser_url)]
+    port = int(srv.viser_url.rstrip("/").rsplit(":", 1)[1])
+    viewers = [ViserClient(port), ViserClient(port)]
     poller = Poller(srv.url)
     for t in (*viewers, poller):
         t.start()
@@ -168,10 +134,10 @@ def test_soak_viewers_polling_and_learn_execute_cycles(server):
         time.sleep(1.0)
         stalled = [v.messages <= s for v, s in zip(viewers, seen, strict=True)]
     finally:
-        for t in (*viewers, poller):
-            t.stop.set()
-        for t in (*viewers, poller):
-            t.join(10)
+        poller.stop.set()
+        for v in viewers:
+            v.stop()
+        poller.join(10)
     diag = http.get("/api/diagnostics").json()
 
     cycles = len(rss)
