@@ -33,10 +33,13 @@ _VISER = re.compile(r"3D view:\s+(http://\S+?)/?\s*$", re.M)
 class ServerProcess:
     """One ``lfd-studio serve`` subprocess on free ports with its own data folder."""
 
-    def __init__(self, data_dir: Path, log_path: Path, *, sample: bool = False) -> None:
+    def __init__(
+        self, data_dir: Path, log_path: Path, *, sample: bool = False, args: tuple[str, ...] = ()
+    ) -> None:
         self.data_dir = data_dir
         self.log_path = log_path
         self.sample = sample
+        self.args = args  # extra `serve` arguments, e.g. ("--lite",)
         self.proc: subprocess.Popen[bytes] | None = None
         self.url = ""
         self.viser_url = ""
@@ -53,7 +56,7 @@ class ServerProcess:
         with self.log_path.open("ab") as log:
             self.proc = subprocess.Popen(
                 [sys.executable, "-m", "app.cli", "serve", "--port", "0", "--viser-port", "0"]
-                + ["--data", str(self.data_dir)],
+                + ["--data", str(self.data_dir), *self.args],
                 cwd=REPO,
                 stdout=log,
                 stderr=subprocess.STDOUT,

@@ -16,11 +16,6 @@ The tests here are skipped, not failed, only when Chromium itself is missing
 
 from __future__ import annotations
 
-import os
-import re
-import signal
-import subprocess
-import sys
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -29,10 +24,9 @@ from typing import Any
 import httpx
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
+from tests.app.conftest import ServerProcess
+
 CHROMIUM = "/usr/bin/chromium"
-_URL = re.compile(r"studio:\s+(http://\S+?)/?\s*$", re.M)
-_VISER = re.compile(r"3D view:\s+(http://\S+?)/?\s*$", re.M)
 CHROMIUM_ARGS = [
     "--no-sandbox",
     "--disable-gpu",
@@ -46,56 +40,20 @@ CHROMIUM_ARGS = [
 ]
 
 
-class Studio:
-    """A running ``lfd-studio serve --lite`` subprocess."""
+class Studio(ServerProcess):
+    """A running ``lfd-studio serve --lite`` subprocess with the sample session on."""
 
     def __init__(self, data_dir: Path, log_path: Path) -> None:
-        self.data_dir, self.log_path = data_dir, log_path
-        self.proc: subprocess.Popen[bytes] | None = None
-        self.url = self.viser_url = ""
-        self.http = httpx.Client(timeout=60.0)
+        super().__init__(data_dir, log_path, sample=True, args=("--lite",))
 
     def start(self, timeout: float = 120.0) -> Studio:
-        env = {**os.environ, "LFD_STUDIO_SAMPLE": "1", "PYTHONUNBUFFERED": "1"}
-        env.pop("LFD_STUDIO_DATA", None)
-        with self.log_path.open("ab") as log:
-            self.proc = subprocess.Popen(
-                [
-                    sys.executable,
-                    "-m",
-                    "app.cli",
-                    "serve",
-                    "--lite",
-                    "--port",
-                    "0",
-                    "--viser-port",
-                    "0",
-                    "--data",
-                    str(self.data_dir),
-                ],
-                cwd=REPO,
-                stdout=log,
-                stderr=subprocess.STDOUT,
-                env=env,
-                start_new_session=True,
-            )
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            text = self.log()
-            found, viser = _URL.search(text), _VISER.search(text)
-            if found and viser:
-                self.url, self.viser_url = found.group(1), viser.group(1)
-                break
-            if self.proc.poll() is not None:
-                raise RuntimeError(f"the studio exited with {self.proc.returncode}:\n{text}")
-            time.sleep(0.1)
-        else:
-            raise RuntimeError(f"the studio did not print its URLs:\n{self.log()}")
-        self.http = httpx.Client(base_url=self.url, timeout=60.0)
+        super().start(timeout)
+        if not self.viser_url:
+            raise RuntimeError(f"the studio did not print its 3D view URL:\n{self.log()}")
         self.wait(
             lambda: self.http.get("/api/health").json(),
             lambda h: h.get("sample", {}).get("status") in ("done", "skipped", "failed"),
-            timeout=deadline - time.monotonic(),
+            timeout=timeout,
         )
         return self
 
@@ -106,6 +64,7 @@ class Studio:
         timeout: float = 60.0,
         period: float = 0.2,
     ) -> Any:
+        """Poll ``fn()`` until ``pred(value)`` (transport errors retried); the value."""
         deadline = time.monotonic() + timeout
         value: Any = None
         while time.monotonic() < deadline:
@@ -118,19 +77,6 @@ class Studio:
             time.sleep(period)
         raise AssertionError(f"timed out after {timeout:.0f} s; last value {value!r}"[:2000])
 
-    def log(self) -> str:
-        return self.log_path.read_text(errors="replace") if self.log_path.exists() else ""
-
-    def stop(self) -> None:
-        self.http.close()
-        if self.proc is not None and self.proc.poll() is None:
-            os.killpg(self.proc.pid, signal.SIGTERM)
-            try:
-                self.proc.wait(30)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.proc.pid, signal.SIGKILL)
-                self.proc.wait(10)
-
 
 @pytest.fixture(scope="session")
 def studio(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Studio]:
@@ -138,7 +84,7 @@ def studio(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Studio]:
     s = Studio(root / "data", root / "server.log").start()
     print(f"\n[e2e] studio {s.url}  3D view {s.viser_url}  log {s.log_path}")
     yield s
-    s.stop()
+    s.terminate()
 
 
 @pytest.fixture(scope="session")
