@@ -289,13 +289,26 @@ class Cell:
         (and its moment) leaves the contact wrench.
         """
         d = self.data
-        r = d.site_xmat[self._ftsite].reshape(3, 3)
         force = np.empty(3)
         contact_force(self._ft, d.site_xmat[self._ftsite], self._plug_weight, force)
-        lx, ly, lz = d.subtree_com[self._plug] - d.site_xpos[self._ftsite]
-        wx, wy, wz = self._plug_weight
-        moment = np.array([ly * wz - lz * wy, lz * wx - lx * wz, lx * wy - ly * wx])
-        torque = -(r @ self._ft[3:]) - moment
+        _, torque = self.wrench_of(
+            d.site_xmat[self._ftsite].reshape(3, 3),
+            self._ft[:3],
+            self._ft[3:],
+            d.subtree_com[self._plug] - d.site_xpos[self._ftsite],
+        )
+        return force, torque
+
+    def wrench_of(
+        self, r_site: np.ndarray, f_site: np.ndarray, t_site: np.ndarray, lever: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The contact wrench of :meth:`wrench` from raw readings, vectorised: site
+        rotations (..., 3, 3), sensor force and torque in the site frame (..., 3) [N, N m]
+        and the lever from the site to the plug's centre of mass (..., 3) [m]. The
+        recorder converts whole chunks with it."""
+        w = self._plug_weight
+        force = -np.einsum("...ij,...j->...i", r_site, f_site) - w
+        torque = -np.einsum("...ij,...j->...i", r_site, t_site) - np.cross(lever, w)
         return force, torque
 
     def force_sources(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -13,7 +13,7 @@ F/T reading from :meth:`Cell.force_sources`, joint positions) into a
 preallocated row with a compiled kernel; turning them into the
 :class:`~sim.demonstration.Demonstration` fields (compensated base-frame
 wrench, quaternion, depth, latch) is vectorised and done per chunk, with the
-same formulas as :meth:`Cell.wrench` and with :meth:`Cell.insertion_of` (the
+same code as the cell: :meth:`Cell.wrench_of` and :meth:`Cell.insertion_of` (the
 tests check the recorded last sample against :meth:`Cell.state`).
 
 Streaming: ``on_chunk(arrays)`` receives every ``chunk_seconds`` the newly
@@ -150,7 +150,7 @@ class Recorder:
         self._plug = m.body("plug").id
         # The cell's live low-pass filtered wrist reading (6,): force, torque in the sensor
         # frame; what Cell.wrench rotates and compensates for the plug's weight (3,) [N].
-        self._sens, _, self._weight = cell.force_sources()
+        self._sens = cell.force_sources()[0]
         self._fs, self._ts = 0, 3
         self._fq = int(m.jnt_qposadr[m.joint("fixture_slide").id])
         self._lq = int(m.jnt_qposadr[m.joint("latch").id])
@@ -322,10 +322,8 @@ class Recorder:
         out["position"][a:b] = tip
         out["orientation"][a:b] = self._quats(raw[:, 4:13])
         r_ft = raw[:, 19:28].reshape(-1, 3, 3)
-        out["force"][a:b] = -np.einsum("nij,nj->ni", r_ft, raw[:, 13:16]) - self._weight
-        lever = raw[:, 31:34] - raw[:, 28:31]
-        out["torque"][a:b] = -np.einsum("nij,nj->ni", r_ft, raw[:, 16:19]) - np.cross(
-            lever, self._weight
+        out["force"][a:b], out["torque"][a:b] = self.cell.wrench_of(
+            r_ft, raw[:, 13:16], raw[:, 16:19], raw[:, 31:34] - raw[:, 28:31]
         )
         out["handle"][a:b] = raw[:, 34:37]
         fix = raw[:, 37]
