@@ -1,9 +1,11 @@
-"""Demonstrations: list, read, delete, import, export, and scripted synthesis."""
+"""Demonstrations: list, read, delete, import, export, and scripted synthesis.
+
+The work is :mod:`app.services.demos`' (shared with the viser panel); these
+routes parse and shape.
+"""
 
 from __future__ import annotations
 
-import threading
-from collections.abc import Callable
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Query, Request, status
@@ -11,11 +13,11 @@ from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, Response
 
 from app import limits
-from app.api import demo_formats
-from app.api.context import Studio, StudioDep
-from app.errors import Conflict, PayloadTooLarge, UnsupportedMediaType
-from app.jobs import worker_cell
+from app.api.deps import StudioDep
+from app.errors import PayloadTooLarge, UnsupportedMediaType
 from app.schemas import SESSION_DEFAULT, DemoOut, JobOut, SynthesizeIn
+from app.services import demo_formats, demos
+from app.services.core import Core
 from sim.demonstration import Demonstration
 
 router = APIRouter(prefix="/api/demos", tags=["demonstrations"])
@@ -36,7 +38,7 @@ _IMPORT_BODY = {
 }
 
 
-def _session_filter(st: Studio, session: str | None) -> int | None:
+def _session_filter(st: Core, session: str | None) -> int | None:
     return None if session is None else st.session_id(session)
 
 
@@ -75,18 +77,7 @@ async def import_demo(
         )
     data = await _read_limited(request, limits.MAX_UPLOAD)
 
-    def parse_and_store() -> dict[str, Any]:
-        session_id = st.session_id(session)
-        if kind == "application/json":
-            demo = demo_formats.parse_json_bytes(data)
-        elif kind == "text/csv":
-            demo = demo_formats.from_csv(data.decode("utf-8", errors="replace"))
-        else:
-            demo = demo_formats.from_npz(data)
-        demo_id = st.store.demonstrations.add(session_id, demo, name=name)
-        return st.store.demonstrations.info(demo_id)
-
-    return await run_in_threadpool(parse_and_store)
+    return await run_in_threadpool(demos.import_demo, st, kind, data, session, name)
 
 
 async def _read_limited(request: Request, limit: int) -> bytes:
@@ -113,47 +104,7 @@ def synthesize_demos(body: SynthesizeIn, st: StudioDep) -> dict[str, Any]:
     headless in a worker's own cell (not the live one). Poll ``GET /api/jobs/{id}``;
     its result lists the new demonstration ids. 429 ``busy`` when the synthesis lane is
     full (1 running, 4 waiting)."""
-    session_id = st.session_id(body.session)
-    job = st.jobs.submit(
-        "synth",
-        lambda job: synthesize_into(
-            st,
-            session_id,
-            body.count,
-            body.seed,
-            body.rate_hz,
-            report=job.report,
-            stop=job.stop_event,
-        ),
-        ref={"session_id": session_id, "count": body.count, "seed": body.seed},
-    )
-    return job.as_dict()
-
-
-def synthesize_into(
-    st: Studio,
-    session_id: int,
-    count: int,
-    seed: int,
-    rate: float,
-    *,
-    report: Callable[[float, str], None],
-    stop: threading.Event,
-) -> dict[str, Any]:
-    """Record ``count`` scripted demonstrations (seeds ``seed``...) into a session in
-    this worker's own cell, each stored in one transaction as soon as it is recorded."""
-    from sim.demonstrator import synthesize
-
-    cell = worker_cell()
-    ids: list[int] = []
-    report(0.0, f"0 of {count}")
-    for i in range(count):
-        if stop.is_set():
-            break
-        demo = synthesize(cell, seed + i, rate)
-        ids.append(st.store.demonstrations.add(session_id, demo, name=f"scripted seed {seed + i}"))
-        report((i + 1) / count, f"{i + 1} of {count}")
-    return {"session_id": session_id, "demo_ids": ids}
+    return demos.start_synthesis(st, body)
 
 
 @router.get("/{demo_id}", response_model=DemoOut, summary="One demonstration's summary")
@@ -166,12 +117,7 @@ def get_demo(demo_id: int, st: StudioDep) -> dict[str, Any]:
 )
 def delete_demo(demo_id: int, st: StudioDep) -> Response:
     """409 while it is being recorded. Models learned from it keep their own arrays."""
-    with st.control:
-        if st.sim.recording_id == demo_id:
-            raise Conflict(
-                f"demonstration {demo_id} is being recorded; POST /api/recordings/stop first"
-            )
-        st.store.demonstrations.delete(demo_id)
+    demos.delete_demo(st, demo_id)
     return Response(status_code=status.HTTP_204_NO_CONTENT)
 
 

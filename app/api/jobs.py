@@ -6,7 +6,7 @@ from typing import Any
 
 from fastapi import APIRouter
 
-from app.api.context import StudioDep
+from app.api.deps import StudioDep
 from app.errors import Missing
 from app.schemas import JobOut
 

@@ -6,7 +6,7 @@ from typing import Any
 
 from fastapi import APIRouter, status
 
-from app.api.context import StudioDep
+from app.api.deps import StudioDep
 from app.schemas import SessionIn, SessionOut
 
 router = APIRouter(prefix="/api/sessions", tags=["sessions"])

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from fastapi import APIRouter
 
-from app.api.context import StudioDep
+from app.api.deps import StudioDep
 from app.schemas import GrabIn, MoveIn, ScaleIn, TeachOut
 
 router = APIRouter(prefix="/api/teach", tags=["teaching"])

@@ -21,7 +21,8 @@ import signal
 import socket
 import sys
 
-from app.server import TOKEN_ENV, Settings, create_app
+from app.server import create_app
+from app.settings import TOKEN_ENV, Settings
 from app.store import Store, StoreError, resolve_data_dir
 
 #: Optional cap on the store's size [MB] (a positive number).
@@ -50,7 +51,7 @@ def _bind(host: str, port: int) -> socket.socket:
 
 
 def _announce(st: object, data_dir: object) -> None:
-    from app.api.context import Studio
+    from app.services import Studio
 
     assert isinstance(st, Studio)
     rec = st.store.recovery

@@ -187,7 +187,8 @@ def make_client(app: Any, **kwargs: Any) -> Any:
 @pytest.fixture(scope="session")
 def inproc(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Any, Any]]:
     """``(client, studio)`` of one in-process app for the whole session (sample off)."""
-    from app.server import Settings, create_app
+    from app.server import create_app
+    from app.settings import Settings
 
     data = tmp_path_factory.mktemp("inproc")
     app = create_app(Settings(data_dir=data, port=0, viser_port=0, sample=False))

@@ -214,7 +214,8 @@ def test_unsafe_reference_is_refused_unless_forced(inproc, trained):
 
 
 def test_token_required_for_changes_off_loopback(tmp_path):
-    from app.server import Settings, create_app
+    from app.server import create_app
+    from app.settings import Settings
 
     app = create_app(
         Settings(data_dir=tmp_path, port=0, viser_port=0, sample=False, token="s3cret")

@@ -173,7 +173,8 @@ def test_vibration_experiment_in_the_background(inproc, trained):
 
 @pytest.fixture
 def fresh_app(tmp_path):
-    from app.server import Settings, create_app
+    from app.server import create_app
+    from app.settings import Settings
 
     app = create_app(Settings(data_dir=tmp_path / "fresh", port=0, viser_port=0, sample=True))
     with make_client(app) as client:

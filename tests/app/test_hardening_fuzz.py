@@ -144,7 +144,8 @@ def snapshot(store: Any) -> dict[str, Any]:
 
 @pytest.fixture(scope="module")
 def fuzz(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Fuzz]:
-    from app.server import Settings, create_app
+    from app.server import create_app
+    from app.settings import Settings
 
     data = tmp_path_factory.mktemp("fuzz")
     app = create_app(

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from app import limits
-from app.api import demo_formats
+from app.services import demo_formats
 from sim.demonstration import ARRAY_FIELDS
 from tests.app.conftest import wait_for
 

@@ -3,7 +3,7 @@ browser drives while the others watch.
 
 Each test opens the viser page of the session's ``studio`` (``--lite``) with a
 real mouse. The gizmo is found on screen from the known starting camera
-(:func:`app.scene.camera_pose`): the TCP is projected into the viewport and
+(:func:`app.viewer.scene.camera_pose`): the TCP is projected into the viewport and
 the red (x) and blue (z) arrows are located by colour next to their
 projections. Results are read back through ``GET /api/state`` and through
 the panel's own text (readout, drag line, scene line), i.e. what a person sees.
@@ -21,8 +21,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from app.gizmo import GIZMO_SCALE
-from app.scene import CAMERA_FOV_DEG, camera_pose
+from app.viewer.gizmo import GIZMO_SCALE
+from app.viewer.scene import CAMERA_FOV_DEG, camera_pose
 from tests.e2e.conftest import Studio, shot
 
 W, H = 1400, 900
@@ -309,7 +309,7 @@ def _select(page: Any, label: str, option: str) -> None:
 
 
 def test_tube_ellipsoids_reproduce_their_covariances() -> None:
-    from app.overlay_geometry import ellipsoid_poses
+    from app.viewer.overlay_geometry import ellipsoid_poses
 
     rng = np.random.default_rng(7)
     a = rng.normal(size=(64, 3, 3)) * 1e-3
@@ -330,7 +330,7 @@ def test_tube_ellipsoids_reproduce_their_covariances() -> None:
 
 
 def test_batched_primitives_stay_few_and_well_formed() -> None:
-    from app.overlay_geometry import arrow_points, decimate, polyline_segments, unit_sphere
+    from app.viewer.overlay_geometry import arrow_points, decimate, polyline_segments, unit_sphere
 
     verts, faces = unit_sphere()
     a, b, c = verts[faces[:, 0]], verts[faces[:, 1]], verts[faces[:, 2]]

@@ -6,7 +6,9 @@ everything that touches its data: the :class:`~sim.haptic.HapticMapping`
 live :class:`~sim.execution.RunSession` (while a real-time run executes).
 HTTP handlers and viser callbacks never step physics: they call the methods
 of :class:`SimThread`, which queue a command and wait for its reply, and they
-read the latest immutable :class:`Snapshot`.
+read the latest immutable :class:`~app.live.snapshot.Snapshot`. The
+commands live in :mod:`app.live.commands`, the snapshot in
+:mod:`app.live.snapshot`; this module is the loop and its pacing.
 
 Pacing (the scheme of MuJoCo's viewer ``_physics_loop``): the loop keeps a
 sync point (wall clock, simulated clock). Whenever the simulated clock is
@@ -20,13 +22,13 @@ it re-syncs instead of racing to catch up, and counts the re-sync.
 
 After every tick (100 Hz) and after every command it publishes a new
 :class:`Snapshot` under a lock; every :data:`SCENE_PERIOD_S` of wall time it
-hands a copy of the body poses to the viser scene (:mod:`app.scene`), whose
+hands a copy of the body poses to the viser scene (:class:`ScenePush`, the viewer's), whose
 own thread pushes them to the browsers; ``scene_push_ms`` is the CPU cost of
 that push per frame (``scene_push_wall_ms`` its wall time), and
 ``scene_handoff_ms`` this thread's share.
 
 The thread never writes to the store: recording chunks and run events go to
-callbacks that hand them to :class:`~app.jobs.StoreWriter` without blocking.
+callbacks that hand them to :class:`~app.services.jobs.StoreWriter` without blocking.
 """
 
 from __future__ import annotations
@@ -35,39 +37,23 @@ import logging
 import queue
 import threading
 import time
-from collections import deque
 from collections.abc import Callable
 from concurrent.futures import Future
 from concurrent.futures import TimeoutError as FutureTimeout
-from dataclasses import dataclass
 from typing import Any, Protocol
 
 import mujoco
-import numpy as np
 
-from app.errors import Conflict, ServiceUnavailable
-from sim.cell import Cell, CellState
+from app.errors import ServiceUnavailable
+from app.live.commands import LiveCommands, LiveRecording, LiveRun
+from app.live.snapshot import RealtimeMeter, Snapshot, Timings, take_snapshot
+from sim.cell import Cell
 from sim.demonstration import Demonstration
-from sim.disturbance import Disturbance
-from sim.execution import ExecutionConfig, ExecutionResult, Executor, RunSession
-from sim.feedback import ForceFeedback, force_feedback
 from sim.haptic import HapticConfig, HapticMapping
-from sim.recorder import ChunkCallback, Recorder, RecorderConfig
-from sim.reference import Reference
-from sim.run_record import RunRecord
 
 log = logging.getLogger("lfd_studio.sim")
 
-__all__ = [
-    "CHUNK_STEPS",
-    "RESYNC_LAG_S",
-    "SCENE_PERIOD_S",
-    "MoveResult",
-    "Timings",
-    "RunListener",
-    "SimThread",
-    "Snapshot",
-]
+__all__ = ["CHUNK_STEPS", "RESYNC_LAG_S", "SCENE_PERIOD_S", "ScenePush", "SimThread"]
 
 #: Physics steps per tick (10 ms of simulated time at the 1 kHz control rate).
 CHUNK_STEPS = 10
@@ -80,117 +66,17 @@ COMMAND_TIMEOUT_S = 5.0
 #: Run progress is reported to the listener every this many ticks.
 _PROGRESS_TICKS = 25
 
+_Item = tuple[Callable[[], Any], Future[Any], int]
+
 
 class ScenePush(Protocol):
-    """What the simulation thread needs of the 3-D view (see :mod:`app.scene`)."""
+    """What the simulation thread needs of the 3-D view (the viewer's scene)."""
 
     def offer(self, data: mujoco.MjData) -> None:
         """Take a copy of ``data``'s poses for the next frame (fast; never blocks long)."""
 
 
-class RunListener(Protocol):
-    """Receives a live run's news in the simulation thread; must never block."""
-
-    def events(self, run_id: int, events: list[dict[str, Any]]) -> None: ...
-
-    def progress(self, run_id: int, fraction: float) -> None: ...
-
-    def done(self, run_id: int, result: ExecutionResult) -> None: ...
-
-    def aborted(self, run_id: int, reason: str, record: RunRecord | None) -> None: ...
-
-
-@dataclass(frozen=True, kw_only=True)
-class MoveResult:
-    """Reply to a handle move.
-
-    Attributes:
-        target: (3,) the TCP target now in force, base frame [m].
-        clipped: the target was clipped to the cell's workspace.
-        queued_tick / applied_tick: the tick counter when the move was queued
-            and when it took effect (their difference is ``handle_to_target_ticks``).
-    """
-
-    target: np.ndarray
-    clipped: bool
-    queued_tick: int
-    applied_tick: int
-
-
-@dataclass(frozen=True, kw_only=True)
-class Snapshot:
-    """What the studio shows at one instant (immutable; read it from any thread).
-
-    Attributes:
-        tick: ticks stepped since the thread started; steps: physics steps.
-        sim_clock: simulated seconds stepped since the thread started (never
-            rewinds, unlike ``state.time`` which a cell reset sets to 0) [s].
-        wall: ``time.monotonic()`` when the snapshot was taken [s].
-        state: the cell's state (TCP pose, force, fixture, depth, latch...).
-        feedback: force feedback (magnitude, severity level, haptic stretch).
-        mode: "running" (a live run), "recording", "teaching" (handle held) or "idle".
-        held, scale, clipped: the haptic handle.
-        recording: {"demo_id", "samples", "rate_hz", "duration_s"} or None.
-        run: {"run_id", **RunSession.live()} or None.
-        realtime: {"ratio", "resyncs", "lag_ms"}: sim over wall time in the last second.
-    """
-
-    tick: int
-    steps: int
-    sim_clock: float
-    wall: float
-    state: CellState
-    feedback: ForceFeedback
-    mode: str
-    held: bool
-    scale: float
-    clipped: bool
-    recording: dict[str, Any] | None
-    run: dict[str, Any] | None
-    realtime: dict[str, float]
-
-
-@dataclass(eq=False)
-class _LiveRun:
-    run_id: int
-    session: RunSession
-    listener: RunListener
-    sent_events: int = 0
-    ticks: int = 0
-
-
-@dataclass(eq=False)
-class _Recording:
-    demo_id: int
-    recorder: Recorder
-    on_shutdown: Callable[[Demonstration | None], None]
-
-
-class Timings:
-    """Rolling timing samples [s] with percentiles in ms."""
-
-    def __init__(self, n: int = 2000) -> None:
-        self._v: deque[float] = deque(maxlen=n)
-        self.count = 0
-
-    def add(self, seconds: float) -> None:
-        self._v.append(seconds)
-        self.count += 1
-
-    def summary(self, unit: str = "ms", scale: float = 1e3) -> dict[str, float]:
-        """count, median, p95 and max in ``unit`` (values times ``scale``)."""
-        if not self._v:
-            return {"count": 0, f"median_{unit}": 0.0, f"p95_{unit}": 0.0, f"max_{unit}": 0.0}
-        a = np.fromiter(self._v, float) * scale
-        return {
-            "count": self.count,
-            f"median_{unit}": round(float(np.median(a)), 4),
-            f"p95_{unit}": round(float(np.percentile(a, 95)), 4),
-            f"max_{unit}": round(float(a.max()), 4),
-        }
-
-
-class SimThread:
+class SimThread(LiveCommands):
     """The live simulation: start with :meth:`start`, stop with :meth:`stop`.
 
     Args:
@@ -203,21 +89,19 @@ class SimThread:
         self.scene = scene
         self.haptic = HapticMapping(self.cell, HapticConfig())
         self._dt = float(self.cell.config.timestep)
-        self._queue: queue.SimpleQueue[tuple[Callable[[], Any], Future[Any], int] | None] = (
-            queue.SimpleQueue()
-        )
+        self._queue: queue.SimpleQueue[_Item | None] = queue.SimpleQueue()
         self._lock = threading.Lock()
         self._stopping = threading.Event()
         self._thread: threading.Thread | None = None
         self._tick = 0
         self._steps = 0
-        self._run: _LiveRun | None = None
-        self._recording: _Recording | None = None
+        self._run: LiveRun | None = None
+        self._recording: LiveRecording | None = None
         self._last_scene = 0.0
         self._resyncs = 0
         self._lag = 0.0
         self._sim_clock = 0.0
-        self._history: deque[tuple[float, float]] = deque(maxlen=128)  # (wall, sim_clock)
+        self._meter = RealtimeMeter()
         self.tick_time = Timings()
         self.scene_time = Timings()  # this thread's share of a scene frame (the hand-off)
         self.command_ticks = Timings()  # ticks from queueing a handle move to its effect
@@ -303,180 +187,12 @@ class SimThread:
                 f"the simulation thread did not answer within {timeout:g} s"
             ) from None
 
-    def _no_run(self, action: str) -> None:
-        if self._run is not None:
-            raise Conflict(
-                f"run {self._run.run_id} is executing in the live cell; {action} is not "
-                f"possible until it ends (POST /api/runs/{self._run.run_id}/stop)"
-            )
-
-    def grab(self, handle: np.ndarray | None = None) -> np.ndarray:
-        """Hold the handle at ``handle`` (3,) [m] (default: at the TCP target); returns the
-        anchor target (3,) [m]."""
-
-        def do() -> np.ndarray:
-            self._no_run("teaching")
-            self.haptic.grab(self.cell.target if handle is None else handle)
-            return self.cell.target
-
-        return self.call(do)
-
-    def move(self, handle: np.ndarray) -> MoveResult:
-        """Move the held handle to ``handle`` (3,) [m]; see :class:`MoveResult`."""
-        queued = self._tick
-
-        def do() -> MoveResult:
-            self._no_run("teaching")
-            target = self.haptic.move(handle)
-            self.command_ticks.add(float(self._tick - queued))
-            return MoveResult(
-                target=np.array(target),
-                clipped=self.haptic.clipped,
-                queued_tick=queued,
-                applied_tick=self._tick,
-            )
-
-        return self.call(do)
-
-    def release(self) -> bool:
-        """Let go of the handle; returns whether it was held."""
-        return self.call(self.haptic.release)
-
-    def set_scale(self, scale: float) -> float:
-        def do() -> float:
-            self.haptic.set_scale(scale)
-            return self.haptic.scale
-
-        return self.call(do)
-
-    def reset(self) -> CellState:
-        """Back to the home pose (refused while recording or running)."""
-
-        def do() -> CellState:
-            self._no_run("a reset")
-            if self._recording is not None:
-                raise Conflict(
-                    f"demonstration {self._recording.demo_id} is being recorded; stop the "
-                    "recording before resetting the cell"
-                )
-            self.haptic.release()
-            return self.cell.reset()
-
-        return self.call(do)
-
-    def check_idle(self, action: str) -> None:
-        """Raise :class:`Conflict` if a live run or a recording is active."""
-
-        def do() -> None:
-            self._no_run(action)
-            if self._recording is not None:
-                raise Conflict(
-                    f"demonstration {self._recording.demo_id} is being recorded; {action} is "
-                    "not possible until POST /api/recordings/stop"
-                )
-
-        self.call(do)
-
-    def start_recording(
-        self,
-        demo_id: int,
-        *,
-        rate: float,
-        source: str,
-        on_chunk: ChunkCallback,
-        on_shutdown: Callable[[Demonstration | None], None],
-        meta: dict[str, Any] | None = None,
-    ) -> None:
-        """Start recording demonstration ``demo_id`` (the first sample is taken now).
-
-        ``on_chunk`` receives every 0.5 s the new samples (in this thread: hand
-        them on, never block); ``on_shutdown`` gets the partial demonstration if
-        the studio stops while recording.
-        """
-
-        def do() -> None:
-            self._no_run("recording")
-            if self._recording is not None:
-                raise Conflict(
-                    f"demonstration {self._recording.demo_id} is already being recorded; "
-                    "POST /api/recordings/stop first"
-                )
-            recorder = Recorder(
-                self.cell,
-                RecorderConfig(rate=rate, chunk_seconds=0.5),
-                on_chunk=on_chunk,
-                haptic=self.haptic,
-            )
-            recorder.start(rate=rate, source=source, meta=meta)
-            self._recording = _Recording(demo_id, recorder, on_shutdown)
-
-        self.call(do)
-
-    def stop_recording(self) -> tuple[int, Demonstration]:
-        """Stop the recording; returns ``(demo_id, demonstration)``. The last samples
-        go to ``on_chunk`` first.
-
-        Raises:
-            Conflict: nothing is being recorded.
-            RecorderError: fewer than 2 samples (the recording is dropped).
-        """
-
-        def do() -> tuple[int, Demonstration]:
-            rec = self._recording
-            if rec is None:
-                raise Conflict("nothing is being recorded; POST /api/recordings/start first")
-            try:
-                demo = rec.recorder.stop()
-            finally:
-                if not rec.recorder.recording:
-                    self._recording = None
-            return rec.demo_id, demo
-
-        return self.call(do)
-
-    def start_run(
-        self,
-        run_id: int,
-        reference: Reference,
-        config: ExecutionConfig,
-        disturbance: Disturbance,
-        listener: RunListener,
-    ) -> None:
-        """Begin executing ``reference`` in the live cell (the cell is reset first);
-        the run advances one tick per loop pass, in real time."""
-
-        def do() -> None:
-            self._no_run("another run")
-            if self._recording is not None:
-                raise Conflict(
-                    f"demonstration {self._recording.demo_id} is being recorded; stop the "
-                    "recording before executing a run"
-                )
-            self.haptic.release()
-            session = Executor(self.cell, reference, config).start(disturbance)
-            self._run = _LiveRun(run_id, session, listener)
-
-        self.call(do)
-
-    def stop_run(self, run_id: int, reason: str = "stopped by the user") -> bool:
-        """Ask the live run ``run_id`` for a safe stop (hold, then back off); returns
-        False when that run is not executing here."""
-
-        def do() -> bool:
-            run = self._run
-            if run is None or run.run_id != run_id:
-                return False
-            run.session.request_stop(reason)
-            return True
-
-        return self.call(do)
-
     # -- the loop ------------------------------------------------------------------
 
     def _main(self) -> None:
         sync_wall, sync_sim = time.perf_counter(), 0.0
         sim_clock = 0.0
-        self._history.append((time.monotonic(), 0.0))
+        self._meter.restart()
         while not self._stopping.is_set():
             now = time.perf_counter()
             lead = (sim_clock - sync_sim) - (now - sync_wall)
@@ -526,7 +242,7 @@ class SimThread:
                 return
             self._apply(item)
 
-    def _apply(self, item: tuple[Callable[[], Any], Future[Any], int]) -> None:
+    def _apply(self, item: _Item) -> None:
         fn, fut, _ = item
         if not fut.set_running_or_notify_cancel():
             return
@@ -558,7 +274,7 @@ class SimThread:
         steps = round((self.cell.data.time - t_before) / self._dt)
         return steps if steps > 0 else CHUNK_STEPS
 
-    def _tick_run(self, run: _LiveRun) -> None:
+    def _tick_run(self, run: LiveRun) -> None:
         done = run.session.tick()
         run.ticks += 1
         events = run.session.rec.events
@@ -582,7 +298,7 @@ class SimThread:
             rec.on_shutdown(self._partial(rec))
 
     @staticmethod
-    def _partial(rec: _Recording) -> Demonstration | None:
+    def _partial(rec: LiveRecording) -> Demonstration | None:
         try:
             return rec.recorder.stop()
         except Exception:  # noqa: BLE001 - fewer than 2 samples: nothing to keep
@@ -616,56 +332,17 @@ class SimThread:
 
     # -- publishing --------------------------------------------------------------
 
-    def _realtime(self) -> dict[str, float]:
-        now = time.monotonic()
-        hist = self._history
-        hist.append((now, self._sim_clock))
-        while len(hist) > 2 and now - hist[1][0] >= 1.0:
-            hist.popleft()
-        w0, s0 = hist[0]
-        ratio = (self._sim_clock - s0) / (now - w0) if now - w0 > 0.05 else 1.0
-        return {
-            "ratio": round(ratio, 4),
-            "resyncs": float(self._resyncs),
-            "lag_ms": round(self._lag * 1e3, 3),
-        }
-
     def _make_snapshot(self) -> Snapshot:
-        state = self.cell.state()
-        run = self._run
-        rec = self._recording
-        recording = None
-        if rec is not None:
-            n = rec.recorder.samples
-            rate = rec.recorder.rate
-            recording = {
-                "demo_id": rec.demo_id,
-                "samples": n,
-                "rate_hz": rate,
-                "duration_s": max(0, n - 1) / rate,
-            }
-        if run is not None:
-            mode = "running"
-        elif rec is not None:
-            mode = "recording"
-        elif self.haptic.held:
-            mode = "teaching"
-        else:
-            mode = "idle"
-        return Snapshot(
+        run, rec = self._run, self._recording
+        return take_snapshot(
+            state=self.cell.state(),
+            haptic=self.haptic,
             tick=self._tick,
             steps=self._steps,
             sim_clock=self._sim_clock,
-            wall=time.monotonic(),
-            state=state,
-            feedback=force_feedback(state),
-            mode=mode,
-            held=self.haptic.held,
-            scale=self.haptic.scale,
-            clipped=self.haptic.clipped,
-            recording=recording,
-            run=None if run is None else {"run_id": run.run_id, **run.session.live()},
-            realtime=self._realtime(),
+            realtime=self._meter.figures(self._sim_clock, self._resyncs, self._lag),
+            recording=None if rec is None else (rec.demo_id, rec.recorder),
+            run=None if run is None else (run.run_id, run.session),
         )
 
     def _publish(self) -> None:

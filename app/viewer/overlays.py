@@ -21,7 +21,7 @@ import threading
 import numpy as np
 import viser
 
-from app.overlay_geometry import (
+from app.viewer.overlay_geometry import (
     LEVEL_COLORS,
     arrow_points,
     decimate,

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from app.gizmo import DragReport
+from app.viewer.gizmo import DragReport
 
 __all__ = [
     "demo_line",

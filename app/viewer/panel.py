@@ -2,10 +2,10 @@
 
 Each connected client gets its own :class:`ClientPanel` (``client.gui``), so
 the holder of control sees it enabled while the others see it disabled with a
-label naming the holder. The widgets call :class:`~app.gui_actions.StudioActions`
+label naming the holder. The widgets call :class:`~app.viewer.actions.StudioActions`
 (clicks from a client without control are refused with a notice) and are
 redrawn by the view loop from the latest snapshot and the shared
-:class:`~app.gui_actions.ViewState`; every redraw sends only what changed.
+:class:`~app.viewer.actions.ViewState`; every redraw sends only what changed.
 """
 
 from __future__ import annotations
@@ -18,10 +18,10 @@ import numpy as np
 import viser
 import viser.uplot
 
-from app import gui_text
 from app.errors import Unprocessable
-from app.gui_actions import StudioActions
-from app.gui_control import ControlLock, viewer_name
+from app.viewer import text as gui_text
+from app.viewer.actions import StudioActions
+from app.viewer.control import ControlLock, viewer_name
 
 log = logging.getLogger("lfd_studio.gui")
 

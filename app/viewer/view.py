@@ -1,13 +1,13 @@
 """The studio inside the viser view: overlays, the haptic gizmo, the panel, the view loop.
 
 :class:`StudioGui` is created by the FastAPI lifespan next to the scene
-(:mod:`app.scene`) and stopped before it. It gives every browser that
-connects a gizmo (:mod:`app.gizmo`) and a panel (:mod:`app.gui_panel`), hands
-control to the first one while nobody holds it (:mod:`app.gui_control`), and
+(:mod:`app.viewer.scene`) and stopped before it. It gives every browser that
+connects a gizmo (:mod:`app.viewer.gizmo`) and a panel (:mod:`app.viewer.panel`),
+hands control to the first one while nobody holds it (:mod:`app.viewer.control`), and
 runs the *view loop*: a thread that reads :meth:`SimThread.snapshot` at 30 Hz
 (never called by, and never slowing, the simulation thread) and
 
-* every frame: moves the force arrow and the spring line (:mod:`app.overlays`),
+* every frame: moves the force arrow and the spring line (:mod:`app.viewer.overlays`),
   lets idle gizmos follow the TCP, samples the force for the plot, and warns
   every browser when the force reaches the limit;
 * at 10 Hz: advances the background work (:meth:`StudioActions.poll`) and
@@ -27,14 +27,14 @@ from collections import deque
 import numpy as np
 import viser
 
-from app.api.context import Studio
-from app.gizmo import HapticGizmos
-from app.gui_actions import StudioActions
-from app.gui_control import ControlLock
-from app.gui_panel import ClientPanel
-from app.overlays import Overlays
-from app.scene import CAMERA_DIRECTION
-from app.simthread import Timings
+from app.live import Timings
+from app.services.studio import Studio
+from app.viewer.actions import StudioActions
+from app.viewer.control import ControlLock
+from app.viewer.gizmo import HapticGizmos
+from app.viewer.overlays import Overlays
+from app.viewer.panel import ClientPanel
+from app.viewer.scene import CAMERA_DIRECTION
 from sim.feedback import FeedbackThresholds
 
 log = logging.getLogger("lfd_studio.gui")

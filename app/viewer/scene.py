@@ -11,7 +11,7 @@ time (the work, which holds the GIL), ``update_wall`` in wall time.
 Only the visual geoms are shown (mjviser hides geom groups 3-5, where the
 arm's collision meshes live; the sites are hidden too); ``lite`` turns off
 shadows and the environment map for software WebGL. The studio's own
-overlays, the haptic gizmo and the panel are added beside it by :mod:`app.gui`.
+overlays, the haptic gizmo and the panel are added beside it by :mod:`app.viewer.view`.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import mujoco
 import numpy as np
 import viser
 
-from app.simthread import Timings
+from app.live import Timings
 
 log = logging.getLogger("lfd_studio.scene")
 

@@ -1,8 +1,9 @@
 """What the viser panel's buttons do: the same service functions as the REST API.
 
 :class:`StudioActions` is shared by every client's panel. Each action calls
-what the matching REST route calls (recording service, ``create_model``,
-``delete_demo``, the run service, the simulation thread), so the browser
+what the matching REST route calls (:mod:`app.services`: the recording
+service, ``models.create_model``, ``demos.delete_demo``, the run service, the
+simulation thread), so the browser
 panel and REST behave alike and refuse alike (the panel shows the REST
 error's detail). Actions run in viser's callback thread pool and return
 quickly: learning and the force field go to the "learn" job lane, runs to
@@ -20,14 +21,15 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from fastapi import Response
 
-from app import gui_text
-from app.api.context import Studio
 from app.errors import Conflict, Unprocessable
-from app.jobs import Job
-from app.overlays import Overlays
+from app.schemas import LearnIn, RecordingStartIn, RunIn
+from app.services import demos, models
+from app.services.jobs import Job
+from app.services.studio import Studio
 from app.store import SAMPLE_SESSION
+from app.viewer import text as gui_text
+from app.viewer.overlays import Overlays
 
 log = logging.getLogger("lfd_studio.gui")
 
@@ -88,8 +90,6 @@ class StudioActions:
     # -- teaching and recording -----------------------------------------------------------
 
     def record(self) -> None:
-        from app.schemas import RecordingStartIn
-
         self.st.recordings.start(
             RecordingStartIn.model_validate({"session": self.state.session, "source": "gizmo"})
         )
@@ -108,9 +108,7 @@ class StudioActions:
     # -- demonstrations --------------------------------------------------------------------
 
     def delete_demo(self, demo_id: int) -> None:
-        from app.api.demos import delete_demo
-
-        delete_demo(demo_id, self.st)
+        demos.delete_demo(self.st, demo_id)
         self.refresh_lists()
 
     def show_demos(self, mode: str) -> int:
@@ -122,9 +120,8 @@ class StudioActions:
             _, arrays = self.st.store.models.load(model_id)
             paths = list(np.asarray(arrays["aligned_position"]))
         else:
-            demos = self.st.store.demonstrations
-            infos = [d for d in self.state.demos if not d["recording"]]
-            paths = [demos.get(int(d["id"]))[1].position for d in infos]
+            ids = [int(d["id"]) for d in self.state.demos if not d["recording"]]
+            paths = demos.paths(self.st, ids)
         if not paths:
             raise Unprocessable(f"session {self.state.session!r} has no demonstrations to show")
         self.overlays.show_demos(paths)
@@ -138,9 +135,6 @@ class StudioActions:
     def learn(self) -> int:
         """Learn from the session's complete demonstrations in the background (as
         ``POST /api/models`` with ``wait: false``); returns the new model's id."""
-        from app.api.models import create_model
-        from app.schemas import LearnIn
-
         ids = [int(d["id"]) for d in self.state.demos if d["status"] == "complete"]
         if len(ids) < 2:
             raise Unprocessable(
@@ -150,8 +144,8 @@ class StudioActions:
         with self._lock:
             if self._learn.job is not None and self._learn.job.active:
                 raise Conflict(f"model {self._learn.model_id} is still being learned")
-            out = create_model(
-                LearnIn.model_validate({"demo_ids": ids, "wait": False}), self.st, Response()
+            out = models.create_model(
+                self.st, LearnIn.model_validate({"demo_ids": ids, "wait": False})
             )
             model_id = int(out["id"])
             self._learn = _Tracked(self.st.jobs.find("learn", model_id=model_id), model_id)
@@ -164,9 +158,7 @@ class StudioActions:
 
     def show_reference(self) -> int:
         """Draw the selected model's tube and expected force; returns the ellipsoids."""
-        from app.api.models import load_model
-
-        _, model = load_model(self.st, self._need_model())
+        _, model = models.load_model(self.st, self._need_model())
         self.overlays.show_reference(model.position, model.position_cov, model.force)
         return self.overlays.counts.get("tube", 0)
 
@@ -176,22 +168,8 @@ class StudioActions:
         model_id = self._need_model()
 
         def work(job: Job) -> dict[str, Any]:
-            from app.api.models import load_model
-            from app.jobs import worker_cell
-            from sim.forcefield import ForceField
-            from sim.reference import Reference
-
             job.report(0.1, "field")
-            cell = worker_cell()
-            cell.reset()
-            _, model = load_model(self.st, model_id)
-            ff = ForceField(cell, Reference.from_model(model, cell.config.timestep))
-            points, vectors = ff.grid()
-            return {
-                "points": points.tolist(),
-                "vectors": vectors.tolist(),
-                "verdict": ff.dry_run().summary(),
-            }
+            return models.force_field(self.st, model_id)
 
         job = self.st.jobs.submit("learn", work, ref={"field_of_model": model_id})
         self._field = _Tracked(job, model_id)
@@ -202,8 +180,6 @@ class StudioActions:
     def playback(self) -> int:
         """Show the reference and follow it in the live cell: a real-time run with
         admittance off and no disturbance. Returns the run id."""
-        from app.schemas import RunIn
-
         self.show_reference()
         return self._start_run(
             RunIn.model_validate({"model_id": self._need_model(), "admittance": False}), "playback"
@@ -213,8 +189,6 @@ class StudioActions:
         """Execute the selected model with admittance control under a disturbance
         ("none", "vibration" of ``amplitude_mm`` at ``frequency_hz``, "shift" by
         ``shift_mm`` along Y); returns the run id."""
-        from app.schemas import RunIn
-
         values: dict[str, Any] = {"kind": kind}
         if kind == "vibration":
             values |= {"frequency_hz": frequency_hz, "amplitude_mm": amplitude_mm}

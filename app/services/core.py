@@ -1,7 +1,8 @@
-"""What every route needs: the :class:`Studio` (store, simulation thread, writer, jobs).
+"""The running studio's shared parts: :class:`Core` (store, simulation thread, writer, jobs).
 
-The lifespan in :mod:`app.server` builds one :class:`Studio` and puts it on
-``app.state.studio``; routes get it with the :func:`studio` dependency.
+Every service takes the core; :class:`~app.services.studio.Studio` adds the
+stateful services (recordings, runs) on top. The composition root
+(:mod:`app.server`) builds one per process.
 """
 
 from __future__ import annotations
@@ -9,20 +10,13 @@ from __future__ import annotations
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import Any
 
-from fastapi import Depends, Request
-
-from app.errors import Missing, ServiceUnavailable
+from app.errors import Missing
+from app.live import SimThread
+from app.services.jobs import Jobs, StoreWriter
+from app.settings import Settings
 from app.store import NotFound, Store
-
-if TYPE_CHECKING:
-    from app.api.recordings import RecordingService
-    from app.api.runs import RunService
-    from app.jobs import Jobs, StoreWriter
-    from app.scene import StudioScene
-    from app.server import Settings
-    from app.simthread import SimThread
 
 
 @dataclass(eq=False)
@@ -44,17 +38,20 @@ class SampleStatus:
 
 
 @dataclass(eq=False)
-class Studio:
-    """The running studio's parts (one per server process)."""
+class Core:
+    """The running studio's shared parts (one per server process).
+
+    Attributes:
+        scene: the 3-D view's scene (``frames``, ``stop()``), None without viser.
+        viser_server: the viser server, None without viser.
+    """
 
     settings: Settings
     store: Store
     sim: SimThread
     writer: StoreWriter
     jobs: Jobs
-    recordings: RecordingService
-    runs: RunService
-    scene: StudioScene | None = None
+    scene: Any = None
     viser_server: Any = None
     viser_url: str | None = None
     api_url: str | None = None
@@ -76,14 +73,3 @@ class Studio:
                 f"session {name!r} not found; existing sessions: {names} "
                 "(create one with POST /api/sessions)"
             ) from None
-
-
-async def studio(request: Request) -> Studio:
-    """FastAPI dependency: the running :class:`Studio`."""
-    found = getattr(request.app.state, "studio", None)
-    if found is None:
-        raise ServiceUnavailable("the studio is starting or stopping; try again in a moment")
-    return found
-
-
-StudioDep = Annotated[Studio, Depends(studio)]

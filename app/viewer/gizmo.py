@@ -2,7 +2,7 @@
 
 Every connected browser gets its own translation gizmo (rotations disabled,
 drawn over the geometry) at the TCP. For the client holding control
-(:class:`~app.gui_control.ControlLock`):
+(:class:`~app.viewer.control.ControlLock`):
 
 * drag start (grab = hold): :meth:`SimThread.grab` anchors the gizmo
   position to the current TCP target;
@@ -35,8 +35,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import viser
 
-from app.gui_control import ControlLock, viewer_name
-from app.simthread import SimThread
+from app.live import SimThread
+from app.viewer.control import ControlLock, viewer_name
 
 log = logging.getLogger("lfd_studio.gizmo")
 

@@ -1,0 +1,75 @@
+"""The experiment service: the paper's Table 1 (insertions under fixture vibration).
+
+Each experiment is a row of kind ``experiment`` in the runs table: ``queued``
+-> ``running`` (with progress) -> ``succeeded`` with the table rows as its
+outcome and every insertion's traces (named ``f<freq>_<controller>.<trace>``),
+or ``failed``; a crash leaves it ``interrupted``. The insertions run headless,
+each in its own cell, never in the live one.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from app.schemas import VibrationIn
+from app.services.core import Core
+from app.services.jobs import Job
+from app.services.models import load_model
+from app.services.runs import run_out
+
+__all__ = ["start_vibration"]
+
+
+def _vibration(st: Core, job: Job, run_id: int, model: Any, body: VibrationIn) -> Any:
+    from sim.experiments import vibration_experiment
+    from sim.reference import Reference
+
+    runs = st.store.runs
+    last = [0.0]
+
+    def progress(fraction: float) -> None:
+        job.report(fraction, "inserting")
+        if time.monotonic() - last[0] > 0.25 and fraction < 1.0:
+            last[0] = time.monotonic()
+            runs.update_progress(run_id, fraction)
+
+    try:
+        runs.mark_running(run_id)
+        reference = Reference.from_model(model, st.sim.cell.config.timestep)
+        result = vibration_experiment(
+            reference,
+            freqs=tuple(body.freqs_hz),
+            amplitude=body.amplitude_mm * 1e-3,
+            progress=progress,
+            workers=1,
+        )
+        traces = {}
+        for (freq, ctrl), res in result["results"].items():  # type: ignore[union-attr]
+            for name, arr in res.record.traces.items():
+                traces[f"f{freq:g}_{ctrl}.{name}"] = arr
+        outcome = {"rows": result["rows"], "amplitude_m": result["amplitude_m"]}
+        runs.finish(run_id, "succeeded", outcome=outcome, traces=traces)
+        return {"run_id": run_id, "rows": result["rows"]}
+    except BaseException as exc:
+        if runs.get(run_id)["active"]:
+            runs.finish(run_id, "failed", outcome={"error": f"{type(exc).__name__}: {exc}"})
+        raise
+
+
+def start_vibration(st: Core, body: VibrationIn) -> dict[str, Any]:
+    """Queue the vibration experiment of ``body.model_id`` (one at a time: 429 ``busy``);
+    returns the experiment as the API shows a run."""
+    info, model = load_model(st, body.model_id)
+    session_id = info["session_id"] if body.session is None else st.session_id(body.session)
+    with st.control:
+        st.jobs.check_room("experiment")  # 429 busy: one experiment at a time
+        run_id = st.store.runs.create(
+            session_id, kind="experiment", model_id=body.model_id, params=body.model_dump()
+        )
+        st.jobs.submit(
+            "experiment",
+            lambda job: _vibration(st, job, run_id, model, body),
+            ref={"run_id": run_id, "experiment": "vibration"},
+        )
+    return run_out(st, st.store.runs.get(run_id))

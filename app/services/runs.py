@@ -1,0 +1,256 @@
+"""The run service: execute a model with admittance control under a disturbance, in the background.
+
+One run at a time. A real-time run (the default) executes in the live cell:
+the simulation thread ticks its :class:`~sim.execution.RunSession` at wall
+clock pace, so it is visible in the 3-D view, and reports events, progress
+and the final record through :class:`RunService` (a
+:class:`~app.live.RunListener`) to the store writer. A headless run
+(``realtime: false``) executes as fast as the CPU allows in a worker's own
+cell. Either way the run row is ``queued``/``running`` until it ends; a
+crash leaves it ``interrupted`` at the next start.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any
+
+import numpy as np
+
+from app.errors import Conflict
+from app.schemas import RunIn
+from app.services.core import Core
+from app.services.jobs import Job, worker_cell
+from app.services.models import dry_run_summary, load_model
+from sim.disturbance import Disturbance
+from sim.errors import UnsafeReference
+from sim.evaluation import EvaluationConfig
+from sim.execution import ExecutionConfig, ExecutionResult, Executor
+from sim.reference import Reference
+from sim.run_record import RunRecord
+
+_STATUS = {"success": "succeeded", "failed": "failed", "stopped": "stopped"}
+#: Headless runs write their progress at most this often [s].
+_PROGRESS_PERIOD_S = 0.25
+
+
+def _event_rows(events: list[dict[str, Any]]) -> list[tuple[float, str, str, dict[str, Any]]]:
+    rows = []
+    for e in events:
+        extra = {k: v for k, v in e.items() if k not in ("t", "kind", "reason")}
+        rows.append(
+            (float(e.get("t", 0.0)), str(e.get("kind", "event")), str(e.get("reason", "")), extra)
+        )
+    return rows
+
+
+class RunService:
+    """Starts, stops and records runs; the live run's listener (callbacks never block)."""
+
+    def __init__(self, studio: Core) -> None:
+        self._st = studio
+        self._lock = threading.Lock()
+        self._active: int | None = None
+
+    @property
+    def active(self) -> int | None:
+        return self._active
+
+    # -- starting ------------------------------------------------------------------
+
+    def start(self, body: RunIn) -> dict[str, Any]:
+        st = self._st
+        info, model = load_model(st, body.model_id)
+        d = body.disturbance
+        disturbance = Disturbance(
+            kind=d.kind,
+            amplitude=d.amplitude_mm * 1e-3,
+            frequency=d.frequency_hz,
+            shift=d.shift_mm * 1e-3,
+        )
+        evaluation = (
+            EvaluationConfig()
+            if body.force_limit_n is None
+            else EvaluationConfig(force_limit=body.force_limit_n)
+        )
+        config = ExecutionConfig(use_admittance=body.admittance, evaluation=evaluation)
+        session_id = info["session_id"] if body.session is None else st.session_id(body.session)
+        verdict = self._verdict(body.model_id, info, model)
+        if not verdict.get("safe", False) and not body.force:
+            raise UnsafeReference(
+                f"the dry run refuses model {body.model_id}: "
+                f"{'; '.join(verdict.get('reasons', [])) or 'unsafe'}; pass force: true to "
+                "execute it anyway"
+            )
+        reference = Reference.from_model(model, st.sim.cell.config.timestep)
+        params = {**body.model_dump(), "dry_run": verdict}
+        with st.control:
+            if self._active is not None:
+                raise Conflict(
+                    f"run {self._active} is active; one run executes at a time "
+                    f"(POST /api/runs/{self._active}/stop to end it)"
+                )
+            if body.realtime:
+                st.sim.check_idle("executing a run")
+            else:
+                st.jobs.check_room("run")  # 429 busy when the lane is full
+            run_id = st.store.runs.create(
+                session_id, kind="run", model_id=body.model_id, params=params
+            )
+            self._active = run_id
+            try:
+                if body.realtime:
+                    st.sim.start_run(run_id, reference, config, disturbance, self)
+                    st.writer.submit(st.store.runs.mark_running, run_id)
+                else:
+                    st.jobs.submit(
+                        "run",
+                        lambda job: self._headless(job, run_id, reference, config, disturbance),
+                        ref={"run_id": run_id},
+                    )
+            except BaseException as exc:
+                error = {"error": str(exc)}
+                st.writer.call(lambda: st.store.runs.finish(run_id, "failed", outcome=error))
+                self._release(run_id)
+                raise
+        return st.store.runs.get(run_id)
+
+    def _verdict(self, model_id: int, info: dict[str, Any], model: Any) -> dict[str, Any]:
+        verdict = (info.get("metadata") or {}).get("dry_run") or self._st.dry_runs.get(model_id)
+        if verdict is None:
+            verdict = self._st.dry_runs[model_id] = dry_run_summary(model)
+        return verdict
+
+    def _release(self, run_id: int) -> None:
+        with self._lock:
+            if self._active == run_id:
+                self._active = None
+
+    # -- stopping ---------------------------------------------------------------------
+
+    def stop(self, run_id: int) -> dict[str, Any]:
+        st = self._st
+        info = st.store.runs.get(run_id)
+        if info["kind"] == "experiment":
+            raise Conflict(f"run {run_id} is an experiment; experiments run to their end")
+        if not info["active"] or self._active != run_id:
+            raise Conflict(f"run {run_id} is {info['status']}; only an active run can be stopped")
+        if not st.sim.stop_run(run_id):
+            job = st.jobs.find("run", run_id=run_id)
+            if job is not None:
+                job.stop_event.set()
+        return st.store.runs.get(run_id)
+
+    # -- the live run's listener (called in the simulation thread) ------------------
+
+    def events(self, run_id: int, events: list[dict[str, Any]]) -> None:
+        self._st.writer.submit(self._store_events, run_id, events)
+
+    def progress(self, run_id: int, fraction: float) -> None:
+        self._st.writer.submit(self._st.store.runs.update_progress, run_id, fraction)
+
+    def done(self, run_id: int, result: ExecutionResult) -> None:
+        self._st.writer.submit(self._finish, run_id, result)
+
+    def aborted(self, run_id: int, reason: str, record: RunRecord | None) -> None:
+        self._st.writer.submit(self._finish_aborted, run_id, reason, record)
+
+    # -- store writes (writer thread or headless worker) ------------------------------
+
+    def _store_events(self, run_id: int, events: list[dict[str, Any]]) -> None:
+        runs = self._st.store.runs
+        for t, kind, reason, extra in _event_rows(events):
+            runs.add_event(run_id, t, kind, reason=reason, data=extra or None)
+
+    def _finish(self, run_id: int, result: ExecutionResult) -> None:
+        try:
+            self._st.store.runs.finish(
+                run_id,
+                _STATUS[result.outcome],
+                outcome=_outcome(result),
+                traces=result.record.traces,
+            )
+        finally:
+            self._release(run_id)
+
+    def _finish_aborted(self, run_id: int, reason: str, record: RunRecord | None) -> None:
+        runs = self._st.store.runs
+        try:
+            t = (
+                float(record.traces["t"][-1])
+                if record is not None and record.traces["t"].size
+                else 0.0
+            )
+            runs.add_event(run_id, t, "aborted", reason=reason)
+            runs.finish(
+                run_id,
+                "stopped",
+                outcome={"outcome": "stopped", "success": False, "reason": reason},
+                traces=None if record is None else record.traces,
+            )
+        finally:
+            self._release(run_id)
+
+    def _headless(
+        self,
+        job: Job,
+        run_id: int,
+        reference: Reference,
+        config: ExecutionConfig,
+        disturbance: Disturbance,
+    ) -> dict[str, Any]:
+        runs = self._st.store.runs
+        try:
+            runs.mark_running(run_id)
+            session = Executor(worker_cell(), reference, config).start(disturbance)
+            sent, last = 0, time.monotonic()
+            while not session.tick():
+                if job.stop_event.is_set():
+                    session.request_stop("stopped by the user")
+                events = session.rec.events
+                if len(events) > sent:
+                    self._store_events(run_id, events[sent:])
+                    sent = len(events)
+                if time.monotonic() - last >= _PROGRESS_PERIOD_S:
+                    last = time.monotonic()
+                    job.report(session.progress, session.phase)
+                    runs.update_progress(run_id, session.progress)
+            result = session.result()
+            self._store_events(run_id, result.record.events[sent:])
+            self._finish(run_id, result)
+            return {"run_id": run_id, "outcome": result.outcome}
+        except BaseException as exc:
+            if runs.get(run_id)["active"]:
+                runs.finish(run_id, "failed", outcome={"error": f"{type(exc).__name__}: {exc}"})
+            raise
+        finally:
+            self._release(run_id)
+
+
+def _outcome(result: ExecutionResult) -> dict[str, Any]:
+    return {k: v for k, v in result.summary.items() if k != "events"}
+
+
+def run_out(
+    st: Core, info: dict[str, Any], *, detail: bool = False, stride: int = 1
+) -> dict[str, Any]:
+    """A run as the API shows it: with events, traces and live state when ``detail``."""
+    out = dict(info)
+    out.pop("traces", None)
+    snap_run = st.sim.snapshot().run
+    if snap_run is not None and snap_run.get("run_id") == info["id"]:
+        out["live"] = snap_run
+        out["progress"] = max(float(info["progress"]), float(snap_run.get("progress", 0.0)))
+    else:
+        job = st.jobs.find("run", run_id=info["id"]) or st.jobs.find(
+            "experiment", run_id=info["id"]
+        )
+        if job is not None and job.active:
+            out["live"] = {"phase": job.stage, "progress": job.progress}
+            out["progress"] = max(float(info["progress"]), job.progress)
+    if detail:
+        out["events"] = st.store.runs.events(info["id"])
+        traces = st.store.runs.traces(info["id"])
+        out["traces"] = {k: np.asarray(v)[::stride].tolist() for k, v in traces.items()} or None
+    return out
