@@ -2,7 +2,7 @@
 // delete and scripted synthesis.
 
 import { api, poll, qs } from "./api.js";
-import { LinePlot, forceSeries } from "./lineplot.js";
+import { LineChart, forceSeries } from "./charts.js";
 import { $, confirmButton, guarded, h, num, progressBar, showError, yesNo } from "./dom.js";
 import { emit, on, state } from "./state.js";
 
@@ -99,7 +99,7 @@ async function plotDemo(id) {
   const d = state.demos.find((x) => x.id === id);
   $("#demo-plot-box").hidden = false;
   $("#demo-plot-title").textContent = `Wrist force of ${d ? d.name : `#${id}`} (environment on the plug, base frame)`;
-  plot = plot || new LinePlot($("#demo-plot"), { height: 210, ylabel: "force [N]" });
+  plot = plot || new LineChart($("#demo-plot"), { height: 210, ylabel: "force [N]" });
   try {
     if (!dataCache.has(id)) dataCache.set(id, await api(`/api/demos/${id}/data?format=json`));
     if (plotted !== id) return;

@@ -2,7 +2,7 @@
 // session, and one model's quality report, per-phase durations and expected force.
 
 import { ApiError, api, poll, qs } from "./api.js";
-import { LinePlot, forceSeries } from "./lineplot.js";
+import { LineChart, forceSeries } from "./charts.js";
 import { phaseChart, phaseOutliers } from "./phasechart.js";
 import { $, guarded, h, num, progressBar, showError, when } from "./dom.js";
 import { selectedDemoIds } from "./demos.js";
@@ -10,6 +10,7 @@ import { demoName, emit, on, state } from "./state.js";
 
 let phaseMode = "stacked";
 let shown = null; // the model whose detail is shown
+let refChart = null; // the expected-force chart of the shown model
 
 export async function loadModels() {
   try {
@@ -186,9 +187,10 @@ function perDemoTable(m, q) {
 function phaseBlock(m, q) {
   const names = m.demo_ids.map(demoName);
   const holder = h("div", { class: "phase-holder" });
+  let chart = null;
   const draw = () => {
-    const width = Math.max(360, Math.min(760, holder.clientWidth || 640));
-    holder.replaceChildren(phaseChart(q.phase_durations_s, names, phaseMode, width));
+    if (chart) chart.destroy();
+    chart = phaseChart(holder, q.phase_durations_s, names, phaseMode);
   };
   const toggle = h(
     "div",
@@ -214,8 +216,9 @@ function phaseBlock(m, q) {
 
 function referencePlot(ref) {
   const std = ref.force_cov.map((c) => [Math.sqrt(c[0][0]), Math.sqrt(c[1][1]), Math.sqrt(c[2][2])]);
-  const plot = new LinePlot($("#reference-plot"), { height: 190, ylabel: "expected force [N]" });
-  plot.set({ x: ref.t, series: forceSeries(ref.force, { std }) });
+  if (refChart) refChart.destroy();
+  refChart = new LineChart($("#reference-plot"), { height: 190, ylabel: "expected force [N]" });
+  refChart.set({ x: ref.t, series: forceSeries(ref.force, { std }) });
 }
 
 export function initModels() {

@@ -1,8 +1,9 @@
-// Per-phase durations per demonstration as an SVG bar chart (stacked per demonstration
-// or grouped per phase: the paper's Figure 2 idea), and which phases ran long.
+// Per-phase durations per demonstration on uPlot bars (stacked per demonstration or
+// grouped per phase: the paper's Figure 2 idea), and which phases ran long. The chart's
+// host carries data-chart, data-series and data-bars (the bar segments uPlot drew).
 
+import { axis, followWidth, uPlotLib } from "./charts.js";
 import { h } from "./dom.js";
-import { niceTicks } from "./lineplot.js";
 
 /** Twelve distinguishable phase colours (K-means phases in time order). */
 export const PHASE_COLORS = [
@@ -10,103 +11,140 @@ export const PHASE_COLORS = [
   "#b07aa1", "#ff9da7", "#9c755f", "#bab0ac", "#3b8bb0", "#a0cb6b",
 ];
 
-const SVG = "http://www.w3.org/2000/svg";
-
-function s(tag, attrs = {}, ...children) {
-  const el = document.createElementNS(SVG, tag);
-  for (const [k, v] of Object.entries(attrs)) el.setAttribute(k, String(v));
-  for (const c of children) el.append(c instanceof Node ? c : document.createTextNode(String(c)));
-  return el;
-}
-
-/**
- * Per-phase durations per demonstration as an SVG chart.
- * @param {number[][]} durations (D, K) seconds, demonstration d, phase k
- * @param {string[]} names D labels
- * @param {"stacked"|"grouped"} mode stacked: one bar per demonstration, split by phase;
- *   grouped: one group per phase, a bar per demonstration
- * @param {number} width pixels
- */
-export function phaseChart(durations, names, mode, width = 640) {
-  const D = durations.length;
-  const K = D ? durations[0].length : 0;
-  return mode === "grouped" ? _grouped(durations, names, D, K, width) : _stacked(durations, names, D, K, width);
-}
-
-function _stacked(durations, names, D, K, width) {
-  const m = { l: 112, r: 44, t: 8, b: 34 };
-  const row = 22;
-  const height = m.t + m.b + D * row;
-  const totals = durations.map((r) => r.reduce((a, b) => a + b, 0));
-  const ticks = niceTicks(0, Math.max(...totals, 1e-3), 6);
-  const pw = width - m.l - m.r;
-  const X = (v) => m.l + (v / ticks.hi) * pw;
-  const svg = s("svg", { viewBox: `0 0 ${width} ${height}`, width, height, class: "phase-chart", role: "img" });
-  svg.append(s("title", {}, "Per-phase durations per demonstration (stacked)"));
-  for (const v of ticks.ticks) {
-    svg.append(s("line", { x1: X(v), x2: X(v), y1: m.t, y2: height - m.b, class: "grid" }));
-    svg.append(s("text", { x: X(v), y: height - m.b + 14, "text-anchor": "middle", class: "tick" }, v.toFixed(ticks.digits)));
-  }
-  svg.append(s("text", { x: m.l + pw / 2, y: height - 4, "text-anchor": "middle", class: "axis-label" }, "time in phase [s], phases 1..K in order"));
-  durations.forEach((r, d) => {
-    const y = m.t + d * row + 3;
-    svg.append(s("text", { x: m.l - 6, y: y + 12, "text-anchor": "end", class: "tick" }, names[d]));
-    let acc = 0;
-    r.forEach((dur, k) => {
-      const rect = s("rect", { x: X(acc), y, width: Math.max(0, X(acc + dur) - X(acc)), height: row - 6, fill: PHASE_COLORS[k % PHASE_COLORS.length] });
-      rect.append(s("title", {}, `${names[d]}, phase ${k + 1}: ${dur.toFixed(2)} s`));
-      svg.append(rect);
-      acc += dur;
-    });
-    svg.append(s("text", { x: X(acc) + 4, y: y + 12, class: "tick" }, `${acc.toFixed(1)} s`));
-  });
-  return h("figure", { class: "chart" }, svg, _phaseLegend(K));
-}
-
-function _grouped(durations, names, D, K, width) {
-  const m = { l: 40, r: 10, t: 10, b: 34 };
-  const height = 200;
-  const pw = width - m.l - m.r;
-  const ph = height - m.t - m.b;
-  const max = Math.max(...durations.flat(), 1e-3);
-  const ticks = niceTicks(0, max, 4);
-  const Y = (v) => m.t + ph - (v / ticks.hi) * ph;
-  const gw = pw / K;
-  const bw = Math.max(1, (gw - 6) / D);
-  const svg = s("svg", { viewBox: `0 0 ${width} ${height}`, width, height, class: "phase-chart", role: "img" });
-  svg.append(s("title", {}, "Per-phase durations per demonstration (grouped by phase)"));
-  for (const v of ticks.ticks) {
-    svg.append(s("line", { x1: m.l, x2: width - m.r, y1: Y(v), y2: Y(v), class: "grid" }));
-    svg.append(s("text", { x: m.l - 5, y: Y(v) + 3, "text-anchor": "end", class: "tick" }, v.toFixed(ticks.digits)));
-  }
-  for (let k = 0; k < K; k++) {
-    const gx = m.l + k * gw + 3;
-    svg.append(s("rect", { x: gx - 2, y: height - m.b + 2, width: gw - 2, height: 3, fill: PHASE_COLORS[k % PHASE_COLORS.length] }));
-    svg.append(s("text", { x: gx + (gw - 6) / 2, y: height - m.b + 16, "text-anchor": "middle", class: "tick" }, k + 1));
-    for (let d = 0; d < D; d++) {
-      const v = durations[d][k];
-      const rect = s("rect", { x: gx + d * bw, y: Y(v), width: Math.max(0.5, bw - 1), height: Y(0) - Y(v), fill: demoShade(d, D) });
-      rect.append(s("title", {}, `phase ${k + 1}, ${names[d]}: ${v.toFixed(2)} s`));
-      svg.append(rect);
-    }
-  }
-  svg.append(s("text", { x: m.l + pw / 2, y: height - 3, "text-anchor": "middle", class: "axis-label" }, "phase"));
-  svg.append(s("text", { x: 10, y: m.t + ph / 2, transform: `rotate(-90 10 ${m.t + ph / 2})`, "text-anchor": "middle", class: "axis-label" }, "[s]"));
-  const keys = names.map((n, d) => h("span", { class: "key" }, h("i", { style: `background:${demoShade(d, D)}` }), n));
-  return h("figure", { class: "chart" }, svg, h("figcaption", { class: "legend grouped" }, keys));
-}
+const phaseColor = (k) => PHASE_COLORS[k % PHASE_COLORS.length];
 
 /** Demonstration d of D as a shade of blue, dark (first) to light (last). */
 function demoShade(d, D) {
   return `hsl(212, 45%, ${30 + (50 * d) / Math.max(1, D - 1)}%)`;
 }
 
-function _phaseLegend(K) {
-  return h(
-    "figcaption",
-    { class: "legend" },
-    Array.from({ length: K }, (_, k) => h("span", { class: "key" }, h("i", { style: `background:${PHASE_COLORS[k % PHASE_COLORS.length]}` }), `${k + 1}`)),
-  );
+const seconds = (u, v) => (v == null ? "–" : `${v.toFixed(2)} s`);
+
+/**
+ * Per-phase durations per demonstration, drawn by uPlot into `host` (replacing what was
+ * there); the chart follows the host's width. Returns the uPlot instance.
+ * @param {HTMLElement} host
+ * @param {number[][]} durations (D, K) seconds, demonstration d, phase k
+ * @param {string[]} names D labels
+ * @param {"stacked"|"grouped"} mode stacked: one bar per demonstration, split by phase;
+ *   grouped: one group per phase, a bar per demonstration
+ */
+export function phaseChart(host, durations, names, mode) {
+  const uPlot = uPlotLib();
+  const D = durations.length;
+  const K = D ? durations[0].length : 0;
+  const drawn = new Map(); // "series:index" -> drawn, from the bars builder's `each`
+  const each = (u, si, i) => drawn.set(`${si}:${i}`, true);
+  const spec = mode === "grouped" ? grouped(uPlot, durations, names, D, K, each) : stacked(uPlot, durations, names, D, K, each);
+  const box = h("div", { class: "chart-host phase-plot" });
+  host.replaceChildren(h("figure", { class: "chart" }, box));
+  box.dataset.chart = `phase-${mode === "grouped" ? "grouped" : "stacked"}`;
+  box.dataset.series = JSON.stringify(spec.series.slice(1).map((s) => s.label));
+  const { data, overlay, ...rest } = spec;
+  const opts = {
+    width: host.clientWidth || 640,
+    cursor: { points: { show: false }, drag: { x: false, y: false }, x: false, y: false },
+    legend: { live: true },
+    ...rest,
+    hooks: {
+      draw: [
+        (u) => {
+          box.dataset.bars = String(drawn.size);
+          if (overlay) overlay(u);
+        },
+      ],
+    },
+  };
+  const u = new uPlot(opts, data, box);
+  followWidth(box, () => u, spec.height);
+  return u;
+}
+
+/** One horizontal bar per demonstration (top to bottom), its phases end to end. */
+function stacked(uPlot, durations, names, D, K, each) {
+  const rows = [...Array(D).keys()];
+  const cum = [rows.map(() => 0)];
+  for (let k = 0; k < K; k++) cum.push(rows.map((d) => cum[k][d] + durations[d][k]));
+  const totals = cum[K];
+  const top = Math.max(...totals, 1e-3) * 1.04;
+  const splits = () => rows;
+  const series = [{ label: "demonstration", value: (u, v) => (v == null ? "–" : names[v] ?? "–") }];
+  for (let k = 0; k < K; k++) {
+    series.push({
+      label: `${k + 1}`,
+      fill: phaseColor(k),
+      stroke: phaseColor(k),
+      width: 0,
+      points: { show: false },
+      value: seconds,
+      paths: uPlot.paths.bars({
+        size: [0.75, 18],
+        each,
+        disp: { y0: { unit: 3, values: () => cum[k] }, y1: { unit: 3, values: () => cum[k + 1] } },
+      }),
+    });
+  }
+  return {
+    height: 56 + D * 22,
+    series,
+    data: [rows, ...Array.from({ length: K }, (_, k) => durations.map((r) => r[k]))],
+    scales: { x: { time: false, ori: 1, dir: -1, range: [-0.5, D - 0.5] }, y: { ori: 0, range: [0, top] } },
+    axes: [
+      axis({ scale: "x", side: 3, size: 112, splits, values: (u, s) => s.map((d) => names[d] ?? ""), grid: { show: false } }),
+      axis({ scale: "x", side: 1, size: 44, splits, values: (u, s) => s.map((d) => `${totals[d].toFixed(1)} s`), grid: { show: false }, ticks: { show: false } }),
+      axis({ scale: "y", side: 2, size: 24, label: "time in phase [s], phases 1..K in order" }),
+    ],
+  };
+}
+
+/** One group per phase (its colour strip below), a bar per demonstration in each. */
+function grouped(uPlot, durations, names, D, K, each) {
+  const phases = [...Array(K).keys()];
+  const w = 0.84 / Math.max(1, D);
+  const series = [{ label: "phase", value: (u, v) => (v == null ? "–" : `${v + 1}`) }];
+  for (let d = 0; d < D; d++) {
+    series.push({
+      label: names[d],
+      fill: demoShade(d, D),
+      stroke: demoShade(d, D),
+      width: 0,
+      points: { show: false },
+      value: seconds,
+      fillTo: () => 0,
+      paths: uPlot.paths.bars({
+        each,
+        disp: { x0: { unit: 3, values: () => phases.map((k) => k - 0.42 + d * w) }, size: { unit: 3, values: () => [w * 0.88] } },
+      }),
+    });
+  }
+  const overlay = (u) => {
+    let layer = u.over.querySelector(".chart-layer");
+    if (!layer) {
+      layer = h("div", { class: "chart-layer" });
+      u.over.append(layer);
+    }
+    const unit = u.valToPos(1, "x") - u.valToPos(0, "x");
+    layer.replaceChildren(
+      ...phases.map((k) => {
+        const strip = h("div", { class: "phase-key" });
+        strip.style.left = `${Math.round(u.valToPos(k - 0.44, "x"))}px`;
+        strip.style.width = `${Math.max(1, Math.round(unit * 0.88))}px`;
+        strip.style.background = phaseColor(k);
+        return strip;
+      }),
+    );
+  };
+  return {
+    height: 200,
+    series,
+    data: [phases, ...durations.map((r) => r.slice())],
+    scales: { x: { time: false, range: [-0.5, K - 0.5] }, y: { range: (u, min, max) => [0, Math.max(max, 1e-3) * 1.08] } },
+    axes: [
+      axis({ label: "phase", size: 28, splits: () => phases, values: (u, s) => s.map((k) => k + 1), grid: { show: false } }),
+      axis({ label: "[s]", size: 40 }),
+    ],
+    overlay,
+  };
 }
 
 /**

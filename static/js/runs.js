@@ -2,12 +2,13 @@
 // headless), live progress, outcome, events and force plots from the run's traces.
 
 import { api, poll, qs } from "./api.js";
-import { LinePlot, forceSeries } from "./lineplot.js";
+import { LineChart, forceSeries } from "./charts.js";
 import { $, guarded, h, num, progressBar, showError, when, yesNo } from "./dom.js";
 import { emit, on, state } from "./state.js";
 
 let watching = null; // AbortController of the run being polled
 let activeRun = null;
+let charts = []; // the shown run's force and depth charts
 
 const EVENT_COLORS = { disturbance: "#8a5cc2", classification: "#999", success: "#2e9e5b", stop: "#d1495b", aborted: "#d1495b" };
 
@@ -154,9 +155,10 @@ function plots(view, tr, events) {
     h("div", { class: "plot-box" }, h("div", { class: "plot-title" }, h("span", {}, "Force on the plug: measured (solid) and expected (dashed), 100 Hz traces")), f),
     h("div", { class: "plot-box" }, h("div", { class: "plot-title" }, h("span", {}, "Insertion depth and fixture offset")), p),
   );
-  const force = new LinePlot(f, { height: 220, ylabel: "force [N]" });
+  for (const c of charts) c.destroy();
+  const force = new LineChart(f, { height: 220, ylabel: "force [N]" });
   force.set({ x: tr.t, series: [...forceSeries(tr.force), ...forceSeries(tr.expected_force, { suffix: " exp", dash: [4, 3], width: 1 })], markers });
-  const depth = new LinePlot(p, { height: 150, ylabel: "[mm]" });
+  const depth = new LineChart(p, { height: 150, ylabel: "[mm]" });
   depth.set({
     x: tr.t,
     series: [
@@ -165,6 +167,7 @@ function plots(view, tr, events) {
     ],
     markers,
   });
+  charts = [force, depth];
 }
 
 export async function loadRuns() {

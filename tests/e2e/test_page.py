@@ -10,6 +10,7 @@ saves screenshots with :func:`shot` (paths in the run log).
 from __future__ import annotations
 
 import io
+import json
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -57,6 +58,25 @@ def _center_stddev(png: bytes) -> float:
     return ImageStat.Stat(img.crop((w // 4, h // 4, 3 * w // 4, 3 * h // 4))).stddev[0]
 
 
+def _chart(page: Any, selector: str, *, attr: str = "points") -> dict[str, Any]:
+    """What the uPlot chart under ``selector`` shows, from its host's data attributes
+    (static/js/charts.js, phasechart.js): ``chart`` (its kind), ``series`` (labels of the
+    series drawn), ``points``, ``bands`` (labels of the series with a ±2σ band), ``markers``
+    (event labels), ``bars`` (bar segments uPlot drew); waits until ``attr`` is set."""
+    page.wait_for_function(
+        "([s, a]) => document.querySelector(s)?.dataset[a] !== undefined", arg=[selector, attr]
+    )
+    raw = page.eval_on_selector(selector, "e => ({...e.dataset})")
+    out: dict[str, Any] = {"chart": raw["chart"]}
+    for key in ("series", "bands", "markers"):
+        if key in raw:
+            out[key] = json.loads(raw[key])
+    for key in ("points", "bars"):
+        if key in raw:
+            out[key] = int(raw[key])
+    return out
+
+
 def _canvas_inked(page: Any, selector: str) -> int:
     """Pixels of the canvas under ``selector`` that are drawn (not transparent)."""
     return page.eval_on_selector(
@@ -93,6 +113,14 @@ def test_page_lists_the_sample_demonstrations(
     row.locator("td.name").click()
     page.wait_for_selector("#demo-plot canvas")
     page.wait_for_function("document.querySelector('#demo-plot canvas').width > 0")
+    chart = _chart(page, "#demo-plot")
+    assert chart == {
+        "chart": "line",
+        "series": ["Fx", "Fy", "Fz"],
+        "points": first["samples"],
+        "bands": [],
+        "markers": [],
+    }
     assert _canvas_inked(page, "#demo-plot canvas") > 2000
     assert "scripted seed 0" in page.locator("#demo-plot-title").inner_text()
     shot(page, artifacts, "page_demonstrations")
@@ -110,6 +138,7 @@ def test_embedded_viewer_renders_the_cell(
     assert viewer is not None
     deadline = time.monotonic() + 90.0
     spread = 0.0
+    png = b""
     while time.monotonic() < deadline:
         time.sleep(1.0)
         # only the 3-D canvas counts: viser's own panels must not make the centre vary
@@ -162,12 +191,28 @@ def test_learning_from_the_page_shows_the_quality_report(
     assert f"{mean_mm:.2f} mm" in report
     assert page.locator("#model-detail h3").inner_text() == f"Model #{model['id']}"
     assert page.locator("#quality-table tbody tr").count() == 6
-    # the per-phase chart: one bar segment per demonstration and phase
-    assert page.locator("#phase-chart svg rect").count() == 6 * 10
+    # the expected force along the reference, each axis with its ±2σ band
+    ref = _chart(page, "#reference-plot")
+    assert ref["series"] == ["Fx", "Fy", "Fz"] and ref["bands"] == ["Fx", "Fy", "Fz"]
+    assert ref["points"] > 50
+    assert _canvas_inked(page, "#reference-plot canvas") > 2000
+    # the per-phase chart: one bar segment per demonstration and phase it spent time in
+    durations = model["quality"]["phase_durations_s"]
+    assert len(durations) == 6 and all(len(r) == 10 for r in durations)
+    spent = sum(1 for r in durations for v in r if v > 0)
+    stacked = _chart(page, "#phase-chart .chart-host", attr="bars")
+    assert stacked["chart"] == "phase-stacked"
+    assert stacked["series"] == [str(k + 1) for k in range(10)]
+    assert stacked["bars"] == spent
     page.locator("#phase-chart").scroll_into_view_if_needed()
     shot(page, artifacts, "page_model_quality")
     page.get_by_role("button", name="per phase").click()
-    assert page.locator("#phase-chart svg rect").count() == 6 * 10 + 10  # + phase keys
+    page.wait_for_selector("#phase-chart .chart-host[data-chart='phase-grouped'][data-bars]")
+    grouped = _chart(page, "#phase-chart .chart-host", attr="bars")
+    names = {d["id"]: d["name"] for d in _sample_demos(studio)}
+    assert grouped["series"] == [names[i] for i in model["demo_ids"]]
+    assert grouped["bars"] == 6 * 10  # a bar per demonstration in each phase's group
+    assert page.locator("#phase-chart .phase-key").count() == 10
     assert page.locator(f"#run-model option[value='{model['id']}']").count() == 1
     assert errors == []
 
@@ -201,6 +246,17 @@ def test_execute_under_vibration_shows_the_outcome(
     events = page.locator("#run-events li").all_inner_texts()
     assert any("disturbance" in e for e in events) and any("success" in e for e in events)
     page.wait_for_function("document.querySelector('#run-force-plot canvas')?.width > 0")
+    detail = studio.http.get(f"/api/runs/{run['id']}").json()
+    samples = len(detail["traces"]["t"])
+    force = _chart(page, "#run-force-plot")
+    assert force["series"] == ["Fx", "Fy", "Fz", "Fx exp", "Fy exp", "Fz exp"]
+    assert force["points"] == samples
+    kinds = [e["kind"] for e in detail["events"] if e["kind"] != "classification"]
+    assert force["markers"] == kinds and {"disturbance", "success"} <= set(kinds)
+    # each marker drawn over the plot (the last one, success, at the trace's end)
+    assert page.locator("#run-force-plot .chart-marker").count() == len(kinds)
+    depth = _chart(page, "#run-depth-plot")
+    assert depth["series"] == ["depth", "fixture Y"] and depth["markers"] == kinds
     assert _canvas_inked(page, "#run-force-plot canvas") > 2000
     page.locator("#run-view .plot-box").first.scroll_into_view_if_needed()
     shot(page, artifacts, "page_run_outcome")
