@@ -49,11 +49,11 @@ def import_graph(root: Path, packages: tuple[str, ...]) -> dict[str, set[str]]:
                 for alias in node.names:
                     sub = f"{base}.{alias.name}"
                     targets.append(sub if sub in modules else base)
-            for target in targets:
-                while target and target not in modules:  # `import a.b.c` of a name
-                    target = target.rpartition(".")[0]
-                if target and target != module:
-                    graph[module].add(target)
+            for name in targets:
+                while name and name not in modules:  # `import a.b.c` of a name
+                    name = name.rpartition(".")[0]
+                if name and name != module:
+                    graph[module].add(name)
     return graph
 
 

@@ -27,6 +27,15 @@ import pytest
 from tests.app.conftest import ServerProcess
 
 CHROMIUM = "/usr/bin/chromium"
+_HERE = Path(__file__).resolve().parent
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Every test in this folder is a ``browser`` test (``-m "not browser"`` skips them)."""
+    for item in items:
+        if _HERE in Path(str(item.path)).parents:
+            item.add_marker(pytest.mark.browser)
+
 CHROMIUM_ARGS = [
     "--no-sandbox",
     "--disable-gpu",
