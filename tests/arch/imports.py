@@ -33,6 +33,13 @@ def _resolve(module: str, is_pkg: bool, level: int, name: str | None) -> str:
     return ".".join([*base, name] if name else base)
 
 
+def _known(name: str, modules: dict[str, Path]) -> str:
+    """The longest prefix of ``name`` that is one of ``modules`` ("" when none is)."""
+    while name and name not in modules:  # `import a.b.c`, `from a.b import function`
+        name = name.rpartition(".")[0]
+    return name
+
+
 def import_graph(root: Path, packages: tuple[str, ...]) -> dict[str, set[str]]:
     """``{module: {modules it imports}}`` over the ``packages`` below ``root``
     (only edges between our own modules)."""
@@ -50,10 +57,9 @@ def import_graph(root: Path, packages: tuple[str, ...]) -> dict[str, set[str]]:
                     sub = f"{base}.{alias.name}"
                     targets.append(sub if sub in modules else base)
             for name in targets:
-                while name and name not in modules:  # `import a.b.c` of a name
-                    name = name.rpartition(".")[0]
-                if name and name != module:
-                    graph[module].add(name)
+                known = _known(name, modules)
+                if known and known != module:
+                    graph[module].add(known)
     return graph
 
 
