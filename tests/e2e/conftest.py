@@ -36,6 +36,7 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
         if _HERE in Path(str(item.path)).parents:
             item.add_marker(pytest.mark.browser)
 
+
 CHROMIUM_ARGS = [
     "--no-sandbox",
     "--disable-gpu",
