@@ -10,6 +10,7 @@ from __future__ import annotations
 __all__ = [
     "InvalidConfig",
     "InvalidDemonstration",
+    "InvalidFrame",
     "InvalidModel",
     "LearningError",
     "NotEnoughDemonstrations",
@@ -41,3 +42,9 @@ class InvalidConfig(LearningError):
 
 class InvalidModel(LearningError):
     """Arrays or metadata given to :meth:`LearnedModel.from_arrays` do not describe a model."""
+
+
+class InvalidFrame(LearningError):
+    """A task frame is malformed (shape, NaN/inf, not a proper rotation), or the
+    frames given do not name the frames the model was taught with (the message
+    lists them), or frames were given to a model learned without frames."""

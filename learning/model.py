@@ -7,15 +7,17 @@ metadata dict (:meth:`LearnedModel.to_arrays`, :meth:`LearnedModel.metadata`,
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from learning.config import LearnConfig
-from learning.errors import InvalidConfig, InvalidModel
+from learning.errors import InvalidConfig, InvalidFrame, InvalidModel
+from learning.frames import Frame, Situation
 from learning.gmr import GaussianMixture, condition
+from learning.tp_model import META_KEY, TaskParameters
 
 __all__ = ["FORMAT", "LearnedModel", "Prediction"]
 
@@ -134,6 +136,13 @@ class LearnedModel:
             K-means ([m]*3, [N]*3).
         quality: the quality report (JSON-serialisable).
         timings: seconds per stage ("segmentation", "dtw", "gmm", "gmr").
+        task: frames and TP-GMM of a task-parameterised model, None for a
+            plain one. For a TP model, ``t``, ``position``, ..., ``gmm``,
+            ``orientation`` and ``torque`` are the model at ``task.situation``
+            (after learning: the reference demonstration's frames; see
+            :meth:`at`), ``aligned_*`` are the demonstrations as taught
+            (base frame), ``norm_*`` and the quality report are in the
+            alignment frame ``task.align``.
     """
 
     t: FloatArray
@@ -155,6 +164,29 @@ class LearnedModel:
     timings: dict[str, float] = field(default_factory=dict[str, float])
     orientation: FloatArray | None = None
     torque: FloatArray | None = None
+    task: TaskParameters | None = None
+
+    @property
+    def frame_names(self) -> tuple[str, ...]:
+        """Names of the task frames, () for a model learned without frames."""
+        return () if self.task is None else self.task.names
+
+    @property
+    def taught_frames(self) -> list[dict[str, Frame]]:
+        """Each demonstration's frames by name ([] for a plain model)."""
+        return [] if self.task is None else self.task.taught()
+
+    def _gmm_at(self, frames: Situation | None) -> GaussianMixture:
+        if self.task is None:
+            if frames:
+                raise InvalidFrame(
+                    f"this model was learned without frames; got frames {sorted(frames)}, "
+                    "call it without frames (or learn with frames=...)"
+                )
+            return self.gmm
+        if frames is None:
+            return self.gmm
+        return self.task.gmm.in_base(self.task.frames(frames))
 
     @property
     def duration(self) -> float:
@@ -166,9 +198,52 @@ class LearnedModel:
         """Number of demonstrations D."""
         return int(self.aligned_position.shape[0])
 
-    def predict(self, t: ArrayLike) -> Prediction:
-        """GMR at arbitrary times ``t`` (q,) [s]: means and 3x3 covariances."""
-        return predict_gmm(self.gmm, t)
+    def predict(self, t: ArrayLike, frames: Situation | None = None) -> Prediction:
+        """GMR at arbitrary times ``t`` (q,) [s]: means and 3x3 covariances.
+
+        Args:
+            t: (q,) query times [s].
+            frames: for a task-parameterised model, the new situation (name ->
+                :class:`~learning.frames.Frame`, the names of
+                :attr:`frame_names`); None predicts at ``task.situation``, the
+                situation of the stored reference arrays. A plain model takes
+                None (or an empty mapping).
+
+        Raises:
+            InvalidFrame: frames given to a plain model, or names that differ
+                from :attr:`frame_names`.
+        """
+        return predict_gmm(self._gmm_at(frames), t)
+
+    def at(self, frames: Situation) -> LearnedModel:
+        """The model with its reference arrays (``position``, ``position_cov``,
+        ``force``, ``force_cov``, ``orientation``, ``torque``, ``gmm``) at a new
+        situation, on the same times ``t``; everything else is shared.
+
+        The orientation is the taught one relative to the alignment frame,
+        carried by that frame to its new pose (a yaw of the jack turns it by
+        the same yaw); the torque rotates likewise.
+
+        Raises:
+            InvalidFrame: a plain model, or names that differ from :attr:`frame_names`.
+        """
+        if self.task is None:
+            raise InvalidFrame("this model was learned without frames; it has no situation")
+        ordered = self.task.frames(frames)
+        gmm = self.task.gmm.in_base(ordered)
+        pred = predict_gmm(gmm, self.t)
+        orientation, torque = self.task.carried(ordered)
+        return replace(
+            self,
+            position=pred.position,
+            position_cov=pred.position_cov,
+            force=pred.force,
+            force_cov=pred.force_cov,
+            gmm=gmm,
+            orientation=orientation,
+            torque=torque,
+            task=self.task.moved_to(ordered),
+        )
 
     def to_arrays(self) -> dict[str, NDArray[Any]]:
         """All arrays by name (see :meth:`from_arrays`)."""
@@ -193,11 +268,14 @@ class LearnedModel:
             out["orientation"] = self.orientation
         if self.torque is not None:
             out["torque"] = self.torque
+        if self.task is not None:
+            out.update(self.task.to_arrays())
         return out
 
     def metadata(self) -> dict[str, Any]:
-        """JSON-serialisable metadata: format, config, reference, report, timings."""
-        return {
+        """JSON-serialisable metadata: format, config, reference, report, timings
+        (and ``task_frames`` for a task-parameterised model)."""
+        meta: dict[str, Any] = {
             "format": FORMAT,
             "config": self.config.to_dict(),
             "reference": int(self.reference),
@@ -207,6 +285,9 @@ class LearnedModel:
             "duration_s": self.duration,
             "demos": self.demos,
         }
+        if self.task is not None:
+            meta[META_KEY] = self.task.metadata()
+        return meta
 
     @classmethod
     def from_arrays(cls, arrays: dict[str, Any], metadata: dict[str, Any]) -> LearnedModel:
@@ -226,6 +307,14 @@ class LearnedModel:
         except (KeyError, TypeError, ValueError) as exc:
             raise InvalidModel(f"model metadata is incomplete: {exc}") from exc
         f64 = {k: v.astype(np.float64) for k, v in a.items() if k != "phase_bounds"}
+        task = None
+        if META_KEY in metadata:
+            task = TaskParameters.from_arrays(
+                arrays,
+                metadata[META_KEY],
+                samples=a["t"].shape[0],
+                components=a["gmm_weights"].shape[0],
+            )
         return cls(
             t=f64["t"],
             position=f64["position"],
@@ -250,4 +339,5 @@ class LearnedModel:
             timings={k: float(v) for k, v in dict(metadata.get("timings", {})).items()},
             orientation=f64.get("orientation"),
             torque=f64.get("torque"),
+            task=task,
         )

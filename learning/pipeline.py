@@ -10,6 +10,13 @@ Stages (the names passed to ``progress``):
 3. ``gmm``: GMM over ``[t, x, y, z, Fx, Fy, Fz]`` of the aligned samples.
 4. ``gmr``: GMR at the control rate: reference position, expected force
    and their covariances; the quality report.
+
+With ``frames`` (one situation name -> :class:`~learning.frames.Frame` per
+demonstration) the model is task-parameterised: segmentation and DTW run on
+the demonstrations seen from the alignment frame (the jack), so demos taught
+at different jack poses align on the same phases; the warping is applied to
+every frame's view; a TP-GMM (:mod:`learning.tp`) is fitted over all views;
+the stored reference is the product at the reference demonstration's frames.
 """
 
 from __future__ import annotations
@@ -24,11 +31,15 @@ from numpy.typing import NDArray
 from learning.align import Alignment, align, warp_to_reference
 from learning.config import LearnConfig
 from learning.data import ChannelScaler, Trajectory, as_trajectories
-from learning.errors import InvalidConfig
+from learning.errors import InvalidConfig, InvalidFrame
+from learning.frames import Situation
 from learning.gmr import GaussianMixture, fit_gmm
 from learning.model import LearnedModel, predict_gmm
 from learning.quality import quality_report
 from learning.segment import segment_phases
+from learning.tp import TaskGMM, fit_tp_gmm
+from learning.tp_learn import TaskFrames, checked_frames, local_orientation, local_signals
+from learning.tp_model import TaskParameters
 
 __all__ = ["LearnConfig", "learn"]
 
@@ -45,16 +56,15 @@ def _whole_cells(lengths: list[int], al: Alignment) -> int:
     return cells
 
 
-def _mean_orientation(trajs: list[Trajectory], al: Alignment, n_ref: int) -> FloatArray | None:
+def _mean_orientation(
+    quats: list[FloatArray] | None, al: Alignment, n_ref: int
+) -> FloatArray | None:
     """(n_ref, 4) unit mean of the warped quaternions (each sign-matched to the reference)."""
-    if any(tr.orientation is None for tr in trajs):
+    if quats is None:
         return None
-    ref_q = trajs[al.reference].orientation
-    assert ref_q is not None
+    ref_q = quats[al.reference]
     acc = np.zeros((n_ref, 4))
-    for tr, path in zip(trajs, al.paths, strict=True):
-        q = tr.orientation
-        assert q is not None
+    for q, path in zip(quats, al.paths, strict=True):
         w = warp_to_reference(path, q, n_ref)
         acc += np.where(np.sum(w * ref_q, axis=1, keepdims=True) < 0, -w, w)
     norm = np.linalg.norm(acc, axis=1, keepdims=True)
@@ -102,19 +112,42 @@ def _path_labels(aligned: FloatArray, k: int) -> NDArray[np.int64]:
     return labels
 
 
-def _fit(t_ref: FloatArray, aligned: FloatArray, cfg: LearnConfig) -> GaussianMixture:
-    """GMM over (D * n_ref, 7) ``[t, x, y, z, Fx, Fy, Fz]`` aligned samples."""
-    data = np.concatenate([np.column_stack([t_ref, a]) for a in aligned])
+def _gmm_rows(
+    t_ref: FloatArray, views: FloatArray, cfg: LearnConfig, label_view: int = 0
+) -> tuple[FloatArray, NDArray[np.int64] | None]:
+    """(P, D * n_ref, 7) ``[t, x, y, z, Fx, Fy, Fz]`` rows of P views (P, D, n_ref, 6)
+    of the aligned samples (strided to ``gmm_max_samples``), and their initial labels
+    (path-length runs of view ``label_view``) or None."""
+    data = np.stack([np.concatenate([np.column_stack([t_ref, a]) for a in v]) for v in views])
     labels = None
     if cfg.gmm_init == "path" and t_ref.shape[0] >= cfg.components:
-        labels = np.tile(_path_labels(aligned, cfg.components), aligned.shape[0])
-    if cfg.gmm_max_samples is not None and data.shape[0] > cfg.gmm_max_samples:
-        stride = -(-data.shape[0] // cfg.gmm_max_samples)  # uniform stride
-        data = data[::stride]
+        labels = np.tile(_path_labels(views[label_view], cfg.components), views.shape[1])
+    if cfg.gmm_max_samples is not None and data.shape[1] > cfg.gmm_max_samples:
+        stride = -(-data.shape[1] // cfg.gmm_max_samples)  # uniform stride
+        data = data[:, ::stride]
         labels = None if labels is None else labels[::stride]
         if labels is not None and np.unique(labels).shape[0] < cfg.components:
             labels = None
+    return data, labels
+
+
+def _fit(t_ref: FloatArray, aligned: FloatArray, cfg: LearnConfig) -> GaussianMixture:
+    """GMM over (D * n_ref, 7) ``[t, x, y, z, Fx, Fy, Fz]`` aligned samples."""
+    data, labels = _gmm_rows(t_ref, aligned[None], cfg)
     return fit_gmm(
+        data[0],
+        components=cfg.components,
+        reg_covar=cfg.reg_covar,
+        seed=cfg.seed,
+        max_iter=cfg.max_iter,
+        init_labels=labels,
+    )
+
+
+def _fit_task(t_ref: FloatArray, views: FloatArray, cfg: LearnConfig, align: int) -> TaskGMM:
+    """TP-GMM over P views (P, D, n_ref, 6), initial labels from view ``align``."""
+    data, labels = _gmm_rows(t_ref, views, cfg, label_view=align)
+    return fit_tp_gmm(
         data,
         components=cfg.components,
         reg_covar=cfg.reg_covar,
@@ -125,20 +158,80 @@ def _fit(t_ref: FloatArray, aligned: FloatArray, cfg: LearnConfig) -> GaussianMi
 
 
 def _carried(
-    trajs: list[Trajectory], al: Alignment, t_ref: FloatArray, t_out: FloatArray
+    quats: list[FloatArray] | None,
+    torques: list[FloatArray] | None,
+    al: Alignment,
+    t_ref: FloatArray,
+    t_out: FloatArray,
 ) -> tuple[FloatArray | None, FloatArray | None]:
-    """Mean orientation (m, 4) and torque (m, 3) at ``t_out``, when every demo has them."""
+    """Mean orientation (m, 4) and torque (m, 3) at ``t_out`` (None where not given)."""
     n_ref = t_ref.shape[0]
-    orientation = _mean_orientation(trajs, al, n_ref)
+    orientation = _mean_orientation(quats, al, n_ref)
     if orientation is not None:
         orientation = _resample(t_ref, orientation, t_out)
         orientation /= np.linalg.norm(orientation, axis=1, keepdims=True)
     torque = None
-    torques = [tr.torque for tr in trajs if tr.torque is not None]
-    if len(torques) == len(trajs):
+    if torques is not None:
         warped = [warp_to_reference(p, q, n_ref) for p, q in zip(al.paths, torques, strict=True)]
         torque = _resample(t_ref, np.mean(warped, axis=0), t_out)
     return orientation, torque
+
+
+def _all_or_none(values: list[FloatArray | None]) -> list[FloatArray] | None:
+    out = [v for v in values if v is not None]
+    return out if len(out) == len(values) else None
+
+
+def _task_stage(
+    t_ref: FloatArray, raw: list[FloatArray], al: Alignment, task: TaskFrames, cfg: LearnConfig
+) -> tuple[TaskGMM, FloatArray]:
+    """TP-GMM and the aligned views (P, D, n_ref, 6) of every frame."""
+    n_ref = t_ref.shape[0]
+    views = np.stack(
+        [
+            [
+                warp_to_reference(p, local_signals(s, fs[j]), n_ref)
+                for p, s, fs in zip(al.paths, raw, task.per_demo, strict=True)
+            ]
+            for j in range(len(task.names))
+        ]
+    )
+    return _fit_task(t_ref, views, cfg, task.align_index), views
+
+
+def _task_params(
+    trajs: list[Trajectory],
+    al: Alignment,
+    task: TaskFrames,
+    tgmm: TaskGMM,
+    t_ref: FloatArray,
+    t_out: FloatArray,
+) -> TaskParameters:
+    """Frames, TP-GMM and orientation/torque relative to the alignment frame."""
+    af = [fs[task.align_index] for fs in task.per_demo]
+    quats = _all_or_none([tr.orientation for tr in trajs])
+    torques = _all_or_none([tr.torque for tr in trajs])
+    q_local, tau_local = _carried(
+        None
+        if quats is None
+        else [local_orientation(q, f) for q, f in zip(quats, af, strict=True)],
+        None
+        if torques is None
+        else [f.rotate_to_local(m) for m, f in zip(torques, af, strict=True)],
+        al,
+        t_ref,
+        t_out,
+    )
+    return TaskParameters(
+        names=task.names,
+        align=task.align,
+        gmm=tgmm,
+        taught_rotations=task.rotations(),
+        taught_origins=task.origins(),
+        situation=tuple(task.per_demo[al.reference]),
+        orientation=q_local,
+        torque=tau_local,
+    )
 
 
 def learn(
@@ -146,6 +239,8 @@ def learn(
     *,
     config: LearnConfig | None = None,
     progress: Progress | None = None,
+    frames: Sequence[Situation] | None = None,
+    align_frame: str | None = None,
 ) -> LearnedModel:
     """Learn a reference trajectory and expected force from demonstrations.
 
@@ -156,10 +251,15 @@ def learn(
         config: parameters (defaults: the paper's 10 clusters, 12 components).
         progress: called as ``progress(stage, fraction)`` with stage in
             "segmentation", "dtw", "gmm", "gmr" and fraction in [0, 1].
+        frames: None for a plain model; else one situation per demonstration
+            (a mapping name -> :class:`~learning.frames.Frame`, the same names
+            in each) for a task-parameterised model (see :meth:`LearnedModel.at`).
+        align_frame: the frame the demonstrations are aligned in; None for
+            "jack" when there is such a frame, else the last one.
 
     Raises:
         NotEnoughDemonstrations, InvalidDemonstration, NotEnoughSamples,
-        InvalidConfig: see :mod:`learning.errors`.
+        InvalidConfig, InvalidFrame: see :mod:`learning.errors`.
     """
     cfg = config or LearnConfig()
     trajs = as_trajectories(demos)
@@ -167,12 +267,19 @@ def learn(
         raise InvalidConfig(
             f"reference must be an index in 0..{len(trajs) - 1} or None, got {cfg.reference}"
         )
+    if frames is None and align_frame is not None:
+        raise InvalidFrame(f"align_frame={align_frame!r} needs frames=...; got no frames")
+    task = None if frames is None else checked_frames(frames, len(trajs), align_frame)
     clock = _Clock(progress)
 
     clock.report("segmentation", 0.0)
     raw = [tr.signals() for tr in trajs]
-    scaler = ChannelScaler.fit(raw)
-    z = [scaler.transform(s) for s in raw]
+    seen = raw  # what segmentation and DTW see: base frame, or the alignment frame's view
+    if task is not None:
+        a = task.align_index
+        seen = [local_signals(s, fs[a]) for s, fs in zip(raw, task.per_demo, strict=True)]
+    scaler = ChannelScaler.fit(seen)
+    z = [scaler.transform(s) for s in seen]
     times = [tr.t for tr in trajs]
     seg = segment_phases(times, z, phases=cfg.clusters, time_weight=cfg.time_weight, seed=cfg.seed)
     clock.done("segmentation")
@@ -193,24 +300,50 @@ def learn(
     clock.done("dtw")
 
     clock.report("gmm", 0.0)
-    gmm = _fit(t_ref, aligned, cfg)
+    if task is None:
+        gmm, views, tgmm = _fit(t_ref, aligned, cfg), aligned[None], None
+    else:
+        tgmm, views = _task_stage(t_ref, raw, al, task, cfg)
+        gmm = tgmm.in_base(task.per_demo[al.reference])
     clock.done("gmm")
 
     clock.report("gmr", 0.0)
     t_out = np.arange(int(np.floor(t_ref[-1] * cfg.control_rate + 1e-9)) + 1) / cfg.control_rate
     out = predict_gmm(gmm, t_out)
     at_ref = predict_gmm(gmm, t_ref)
-    orientation, torque = _carried(trajs, al, t_ref, t_out)
+    params = None
+    if task is None or tgmm is None:
+        orientation, torque = _carried(
+            _all_or_none([tr.orientation for tr in trajs]),
+            _all_or_none([tr.torque for tr in trajs]),
+            al,
+            t_ref,
+            t_out,
+        )
+        ref_pos, ref_force, model_pos = at_ref.position, at_ref.force, out.position
+        demo_pos = [tr.position for tr in trajs]
+        view = aligned
+    else:  # the quality report sees everything from the alignment frame
+        params = _task_params(trajs, al, task, tgmm, t_ref, t_out)
+        orientation, torque = params.carried(params.situation)
+        ref_frame = task.per_demo[al.reference][task.align_index]
+        ref_pos, model_pos = ref_frame.to_local(at_ref.position), ref_frame.to_local(out.position)
+        ref_force = ref_frame.rotate_to_local(at_ref.force)
+        demo_pos = [
+            fs[task.align_index].to_local(tr.position)
+            for tr, fs in zip(trajs, task.per_demo, strict=True)
+        ]
+        view = views[task.align_index]
     quality = quality_report(
         reference=al.reference,
-        ref_position=at_ref.position,
-        ref_force=at_ref.force,
-        aligned_position=list(aligned[:, :, :3]),
-        aligned_force=list(aligned[:, :, 3:]),
+        ref_position=ref_pos,
+        ref_force=ref_force,
+        aligned_position=list(view[:, :, :3]),
+        aligned_force=list(view[:, :, 3:]),
         model_t=t_out,
-        model_position=out.position,
+        model_position=model_pos,
         demo_times=times,
-        demo_positions=[tr.position for tr in trajs],
+        demo_positions=demo_pos,
         distances=al.distances,
         normalised=al.normalised,
         durations=seg.durations,
@@ -241,4 +374,5 @@ def learn(
         norm_scale=scaler.scale,
         quality=quality,
         timings=clock.timings,
+        task=params,
     )
