@@ -63,6 +63,13 @@ class LearnConfig:
             the demonstrations sweep (k-means: up to 1 mm) and ends it on the
             jack's floor (k-means: 1 mm below it, the last Gaussian blending
             the final descent with the hold).
+            Or "time": K runs of equal duration of the reference.
+        tp_gmm_init: the same choice for a task-parameterised model with two
+            or more frames (one frame is the plain GMM: ``gmm_init``), "time" by
+            default (as pbdlib's TP-GMM): with frames, path-length runs leave
+            the slow insertion and dwell to one or two components (on the
+            synthetic taught-at-3-poses insertions the reference then stops
+            4-5 mm short of full depth; equal-time runs: under 0.1 mm).
         gmm_max_samples: the GMM is fitted on at most this many aligned
             samples (a uniform stride over time), None for all.
         max_iter: EM iteration limit.
@@ -78,7 +85,8 @@ class LearnConfig:
     reg_covar: float = 1e-4
     time_weight: float = 2.0
     method: Literal["smmd", "whole"] = "smmd"
-    gmm_init: Literal["kmeans", "path"] = "path"
+    gmm_init: Literal["kmeans", "path", "time"] = "path"
+    tp_gmm_init: Literal["kmeans", "path", "time"] = "time"
     gmm_max_samples: int | None = 40_000
     max_iter: int = 200
     workers: int | None = None
@@ -94,8 +102,11 @@ class LearnConfig:
         _non_negative("time_weight", self.time_weight)
         if self.method not in ("smmd", "whole"):
             raise InvalidConfig(f"method must be 'smmd' or 'whole', got {self.method!r}")
-        if self.gmm_init not in ("kmeans", "path"):
-            raise InvalidConfig(f"gmm_init must be 'kmeans' or 'path', got {self.gmm_init!r}")
+        for name in ("gmm_init", "tp_gmm_init"):
+            if getattr(self, name) not in ("kmeans", "path", "time"):
+                raise InvalidConfig(
+                    f"{name} must be 'path', 'time' or 'kmeans', got {getattr(self, name)!r}"
+                )
         _whole("gmm_max_samples", self.gmm_max_samples, 1, optional=True)
         _whole("max_iter", self.max_iter, 1)
         _whole("workers", self.workers, 1, optional=True)

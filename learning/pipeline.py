@@ -113,15 +113,19 @@ def _path_labels(aligned: FloatArray, k: int) -> NDArray[np.int64]:
 
 
 def _gmm_rows(
-    t_ref: FloatArray, views: FloatArray, cfg: LearnConfig, label_view: int = 0
+    t_ref: FloatArray, views: FloatArray, cfg: LearnConfig, init: str, label_view: int = 0
 ) -> tuple[FloatArray, NDArray[np.int64] | None]:
     """(P, D * n_ref, 7) ``[t, x, y, z, Fx, Fy, Fz]`` rows of P views (P, D, n_ref, 6)
     of the aligned samples (strided to ``gmm_max_samples``), and their initial labels
-    (path-length runs of view ``label_view``) or None."""
+    (``init`` "path": path-length runs of view ``label_view``; "time": equal-time
+    runs) or None (k-means)."""
     data = np.stack([np.concatenate([np.column_stack([t_ref, a]) for a in v]) for v in views])
-    labels = None
-    if cfg.gmm_init == "path" and t_ref.shape[0] >= cfg.components:
-        labels = np.tile(_path_labels(views[label_view], cfg.components), views.shape[1])
+    labels: NDArray[np.int64] | None = None
+    n_ref, k = t_ref.shape[0], cfg.components
+    if init == "path" and n_ref >= k:
+        labels = np.tile(_path_labels(views[label_view], k), views.shape[1])
+    elif init == "time" and n_ref >= k:
+        labels = np.tile(np.arange(n_ref, dtype=np.int64) * k // n_ref, views.shape[1])
     if cfg.gmm_max_samples is not None and data.shape[1] > cfg.gmm_max_samples:
         stride = -(-data.shape[1] // cfg.gmm_max_samples)  # uniform stride
         data = data[:, ::stride]
@@ -133,7 +137,7 @@ def _gmm_rows(
 
 def _fit(t_ref: FloatArray, aligned: FloatArray, cfg: LearnConfig) -> GaussianMixture:
     """GMM over (D * n_ref, 7) ``[t, x, y, z, Fx, Fy, Fz]`` aligned samples."""
-    data, labels = _gmm_rows(t_ref, aligned[None], cfg)
+    data, labels = _gmm_rows(t_ref, aligned[None], cfg, cfg.gmm_init)
     return fit_gmm(
         data[0],
         components=cfg.components,
@@ -146,7 +150,8 @@ def _fit(t_ref: FloatArray, aligned: FloatArray, cfg: LearnConfig) -> GaussianMi
 
 def _fit_task(t_ref: FloatArray, views: FloatArray, cfg: LearnConfig, align: int) -> TaskGMM:
     """TP-GMM over P views (P, D, n_ref, 6), initial labels from view ``align``."""
-    data, labels = _gmm_rows(t_ref, views, cfg, label_view=align)
+    init = cfg.tp_gmm_init if views.shape[0] > 1 else cfg.gmm_init  # 1 frame: the plain GMM
+    data, labels = _gmm_rows(t_ref, views, cfg, init, label_view=align)
     return fit_tp_gmm(
         data,
         components=cfg.components,

@@ -126,28 +126,39 @@ def gaussian_product(means: ArrayLike, covariances: ArrayLike) -> tuple[FloatArr
     return mean, cov_hat * s[:, :, None] * s[:, None, :]
 
 
-def _log_gauss(z: FloatArray, mean: FloatArray, cov: FloatArray) -> FloatArray:
-    """(P, N, D) data, (P, K, D), (P, K, D, D) -> (P, K, N) log densities."""
+def _log_gauss(z: FloatArray, zz: FloatArray, mean: FloatArray, cov: FloatArray) -> FloatArray:
+    """(P, N, D) data with outer products ``zz`` (P, N, D * D), (P, K, D) means,
+    (P, K, D, D) covariances -> (P, K, N) log densities.
+
+    ``(z - mu)^T Λ (z - mu) = <z z^T, Λ> - 2 z^T Λ mu + mu^T Λ mu``: two matrix
+    products per frame over all K (standardised data: no harmful cancellation).
+    """
+    P, K, D = mean.shape
     chol = np.linalg.cholesky(cov)
-    inv_chol = np.linalg.inv(chol)  # (P, K, D, D), lower
-    logdet = 2.0 * np.log(np.diagonal(chol, axis1=2, axis2=3)).sum(axis=2)
-    diff = z[:, None] - mean[:, :, None, :]  # (P, K, N, D)
-    y = np.matmul(diff, inv_chol.transpose(0, 1, 3, 2))
-    maha = np.einsum("pknd,pknd->pkn", y, y)
-    dim = z.shape[2]
-    return -0.5 * (maha + logdet[:, :, None] + dim * np.log(2.0 * np.pi))
+    logdet = 2.0 * np.log(np.diagonal(chol, axis1=2, axis2=3)).sum(axis=2)  # (P, K)
+    prec = np.linalg.inv(cov)
+    prec = 0.5 * (prec + prec.transpose(0, 1, 3, 2))
+    lm = np.einsum("pkde,pke->pkd", prec, mean)  # (P, K, D)
+    quad = np.matmul(prec.reshape(P, K, D * D), zz.transpose(0, 2, 1))  # (P, K, N)
+    quad -= 2.0 * np.matmul(lm, z.transpose(0, 2, 1))
+    quad += np.einsum("pkd,pkd->pk", lm, mean)[:, :, None]
+    return -0.5 * (quad + logdet[:, :, None] + D * np.log(2.0 * np.pi))
 
 
 def _m_step(
-    z: FloatArray, resp: FloatArray, reg_covar: float
+    z: FloatArray, zz: FloatArray, resp: FloatArray, reg_covar: float
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Weights (K,), means (P, K, D), covariances (P, K, D, D) from (N, K) responsibilities."""
+    """Weights (K,), means (P, K, D), covariances (P, K, D, D) from (N, K)
+    responsibilities; ``zz`` (P, N, D * D) are the samples' outer products
+    (the data are standardised, so ``E[z z^T] - mu mu^T`` loses no precision
+    that ``reg_covar`` would not swamp)."""
+    P, _, D = z.shape
     nk = resp.sum(axis=0) + 10 * np.finfo(np.float64).eps
-    means = np.einsum("nk,pnd->pkd", resp, z) / nk[None, :, None]
-    diff = z[:, None] - means[:, :, None, :]  # (P, K, N, D)
-    w = np.sqrt(resp.T)[None, :, :, None] * diff
-    covs = np.matmul(w.transpose(0, 1, 3, 2), w) / nk[None, :, None, None]
-    covs += reg_covar * np.eye(z.shape[2])
+    rt = resp.T / nk[:, None]  # (K, N)
+    means = np.matmul(rt, z)  # (P, K, D)
+    second = np.matmul(rt, zz).reshape(P, -1, D, D)
+    covs = second - means[:, :, :, None] * means[:, :, None, :]
+    covs = 0.5 * (covs + covs.transpose(0, 1, 3, 2)) + reg_covar * np.eye(D)
     return nk / nk.sum(), means, covs
 
 
@@ -214,15 +225,16 @@ def fit_tp_gmm(
     scale[scale <= 0] = 1.0
     z = (data - centre) / scale
     resp = _initial_resp(z, components, init_labels, seed)
-    with threadpool_limits(limits=1):  # many tiny 7x7 products: threads only add overhead
-        weights, means, covs = _m_step(z, resp, reg_covar)
+    zz = (z[:, :, :, None] * z[:, :, None, :]).reshape(z.shape[0], z.shape[1], -1)
+    with threadpool_limits(limits=1):  # many small products: threads only add overhead
+        weights, means, covs = _m_step(z, zz, resp, reg_covar)
         last = -np.inf
         for _ in range(max_iter):
-            logp = np.log(weights)[:, None] + _log_gauss(z, means, covs).sum(axis=0)  # (K, N)
+            logp = np.log(weights)[:, None] + _log_gauss(z, zz, means, covs).sum(axis=0)  # (K, N)
             top = logp.max(axis=0)
             norm = top + np.log(np.exp(logp - top).sum(axis=0))
             resp = np.exp(logp - norm).T
-            weights, means, covs = _m_step(z, resp, reg_covar)
+            weights, means, covs = _m_step(z, zz, resp, reg_covar)
             ll = float(norm.mean())
             if abs(ll - last) < EM_TOL:
                 break
