@@ -29,6 +29,12 @@ Keys:
         /proc/self/clear_refs (else the ru_maxrss delta; the method key says
         which); plus the tracemalloc peak of the same call (numpy-side
         allocations only: numba's O(m) row buffers are not traced).
+    tp_learn_6x1k_s: ``learn`` with frames (start, jack) from 6 synthetic
+        insertions of ~1,000 samples taught at 3 jack poses (median of 3).
+    tp_predict_1k_2frames_ms: TP-GMR at 1,000 query times at a new situation
+        (2 frames): product of Gaussians plus GMR (median of 50);
+        tp_product_ms: the product alone; plain_predict_1k_ms: plain GMR of
+        the same mixture at the same times.
 """
 
 from __future__ import annotations
@@ -171,6 +177,56 @@ def _bench_gmr(out: dict[str, Any]) -> None:
     out["gmr_means_speedup_vs_gmr_predict"] = round(theirs_mean / ours_mean, 2)
 
 
+def _tp_demos(count: int, samples: int, seed: int) -> tuple[list[Any], list[dict[str, Any]]]:
+    """``count`` insertions of ~``samples`` samples: start -> above the jack -> mouth ->
+    full depth, the waypoints after the start fixed in the jack's frame (3 jack poses)."""
+    from learning import Frame, Trajectory
+
+    rng = np.random.default_rng(seed)
+    local = np.array([[-0.06, 0, 0.08], [0, 0, 0.04], [0, 0, 0], [0, 0, -0.015], [0, 0, -0.015]])
+    poses = ((0.55, -0.08, -0.45), (0.48, 0.04, 0.05), (0.60, 0.10, 0.5))
+    demos, frames = [], []
+    for k in range(count):
+        jack = Frame.planar(*poses[k % 3], z=0.1)
+        sx, sy = np.array([0.35, 0.0]) + rng.normal(0, 0.02, 2)
+        start = Frame.planar(float(sx), float(sy), 0.0, z=0.3)
+        knots = np.concatenate([[0.0], np.cumsum(rng.uniform(0.7, 1.3, 5))])
+        u = np.interp(np.linspace(0, knots[-1], samples), knots, np.arange(6.0))
+        seg = np.minimum(u.astype(int), 4)
+        s = (u - seg)[:, None]
+        way = np.vstack([start.origin, jack.to_base(local)])
+        pos = way[seg] + (10 * s**3 - 15 * s**4 + 6 * s**5) * (way[seg + 1] - way[seg])
+        f_local = np.zeros((samples, 3))
+        f_local[:, 2] = np.where(seg == 3, -8.0 * np.sin(np.pi * s[:, 0]), 0.0)
+        force = jack.rotate_to_base(f_local) + rng.normal(0, 0.1, (samples, 3))
+        t = np.linspace(0.0, 6.0 * rng.uniform(0.9, 1.1), samples)
+        demos.append(Trajectory(t=t, position=pos + rng.normal(0, 1e-4, pos.shape), force=force))
+        frames.append({"start": start, "jack": jack})
+    return demos, frames
+
+
+def _bench_tp(out: dict[str, Any]) -> None:
+    from learning import Frame, learn
+    from learning.model import predict_gmm
+
+    demos, frames = _tp_demos(6, 1000, seed=5)
+    learn(demos[:3], frames=frames[:3])  # warm: imports, caches
+    out["tp_learn_6x1k_s"] = round(_median(lambda: learn(demos, frames=frames), 3, False), 3)
+    model = learn(demos, frames=frames)
+    task = model.task
+    assert task is not None
+    new = {
+        "start": Frame.planar(0.36, 0.01, 0.0, z=0.3),
+        "jack": Frame.planar(0.56, 0.0, 0.2, z=0.1),
+    }
+    tq = np.linspace(0.0, model.duration, 1000)
+    ordered = [new["start"], new["jack"]]
+    out["tp_predict_1k_2frames_ms"] = round(1e3 * _median(lambda: model.predict(tq, new), 50), 3)
+    out["tp_product_ms"] = round(1e3 * _median(lambda: task.gmm.in_base(ordered), 50), 3)
+    out["plain_predict_1k_ms"] = round(1e3 * _median(lambda: predict_gmm(model.gmm, tq), 50), 3)
+    out["tp_components"] = task.gmm.components
+
+
 def _status_kb(key: str) -> float | None:
     try:
         with open("/proc/self/status", encoding="ascii") as fh:
@@ -232,7 +288,7 @@ def _bench_memory(out: dict[str, Any]) -> None:
 def main(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     out: dict[str, Any] = {"cpu_count": os.cpu_count()}
-    for part in (_bench_dtw, _bench_align, _bench_gmr, _bench_memory):
+    for part in (_bench_dtw, _bench_align, _bench_gmr, _bench_tp, _bench_memory):
         part(out)
     out["bench_wall_s"] = round(time.perf_counter() - t0, 1)
     print(json.dumps(out))
