@@ -146,9 +146,12 @@ def checked_situation(frames: Any, names: Sequence[str], *, what: str = "frames"
             f"got {type(frames).__name__}"
         )
     given: Mapping[Any, Any] = frames  # pyright: ignore[reportUnknownVariableType]
-    keys = [str(k) for k in given]
-    if sorted(keys) != sorted(names) or len(keys) != len(names):
-        raise InvalidFrame(f"{what} name {sorted(keys)}; the model's frames are {list(names)}")
+    keys: list[Any] = list(given)
+    if not all(isinstance(k, str) for k in keys) or sorted(keys) != sorted(names):
+        raise InvalidFrame(
+            f"{what} has frames {[str(k) for k in keys]}; the model's frames are "
+            f"{list(names)} (give exactly these names)"
+        )
     out: list[Frame] = []
     for n in names:
         f = given[n]

@@ -215,6 +215,20 @@ class LearnedModel:
         """
         return predict_gmm(self._gmm_at(frames), t)
 
+    def orientation_at(self, frames: Situation | None = None) -> FloatArray | None:
+        """(m, 4) reference orientation (wxyz) on ``t`` at a situation, None when
+        the demonstrations carried none: the taught orientation relative to the
+        alignment frame, carried by that frame to its new pose. A plain model
+        (or ``frames=None``) gives the stored ``orientation``.
+
+        Raises:
+            InvalidFrame: as :meth:`predict`.
+        """
+        self._gmm_at(frames)  # validates the frames
+        if self.task is None or frames is None:
+            return self.orientation
+        return self.task.carried(self.task.frames(frames))[0]
+
     def at(self, frames: Situation) -> LearnedModel:
         """The model with its reference arrays (``position``, ``position_cov``,
         ``force``, ``force_cov``, ``orientation``, ``torque``, ``gmm``) at a new

@@ -168,6 +168,7 @@ def test_generalises_to_a_new_jack_pose(taught: Taught) -> None:
     assert np.linalg.norm(plain.position[-1] - goal) > 5e-3, "a plain model cannot"
     assert moved.orientation is not None
     np.testing.assert_allclose(np.abs(moved.orientation @ grasp_at(jack)), 1.0, atol=1e-6)
+    np.testing.assert_array_equal(model.orientation_at(new), moved.orientation)
     push = moved.force[np.argmin(moved.force[:, 2])]  # the insertion peak
     heading = np.arctan2(push[1], push[0])  # the friction along the jack's x axis
     assert abs(heading - jack.yaw) < np.radians(5) and push[2] < -5.0
@@ -234,11 +235,15 @@ def test_bad_frames_are_refused(taught: Taught) -> None:
         learn(demos, frames=frames, align_frame="table")
     with pytest.raises(InvalidFrame, match="needs frames"):
         learn(demos, align_frame="jack")
-    with pytest.raises(InvalidFrame, match=r"the model's frames are \['start', 'jack'\]"):
+    with pytest.raises(
+        InvalidFrame, match=r"has frames \['jack'\]; the model's frames are \['start', 'jack'\]"
+    ):
         model.predict([0.0, 1.0], {"jack": frames[0]["jack"]})
     plain = learn(insertion_demos(2, seed=1), config=LearnConfig(clusters=4, components=4))
     with pytest.raises(InvalidFrame, match="learned without frames"):
         plain.predict([0.0], frames[0])
     with pytest.raises(InvalidFrame, match="learned without frames"):
         plain.at(frames[0])
+    with pytest.raises(InvalidFrame, match="give exactly these names"):
+        model.orientation_at({**frames[0], "table": Frame.identity()})
     assert plain.predict([0.0], {}).position.shape == (1, 3)
