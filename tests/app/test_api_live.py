@@ -107,7 +107,7 @@ def test_a_viser_client_receives_the_scene(inproc):
     async def receive() -> int:
         async with websockets.connect(
             f"ws://127.0.0.1:{port}",
-            subprotocols=[f"viser-v{viser.__version__}"],
+            subprotocols=[f"viser-v{viser.__version__}"],  # pyright: ignore[reportArgumentType]
             max_size=None,
         ) as ws:
             count, deadline = 0, time.monotonic() + 3.0

@@ -76,9 +76,11 @@ def exposed(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, str]
             assert time.monotonic() < deadline, "the server did not print its URL"
             time.sleep(0.1)
         text = log_path.read_text(errors="replace")
+        url, viser = _URL.search(text), _VISER.search(text)
+        assert url is not None and viser is not None, text
         yield {
-            "url": _URL.search(text).group(1),
-            "viser": _VISER.search(text).group(1),
+            "url": url.group(1),
+            "viser": viser.group(1),
             "log": str(log_path),
         }
     finally:

@@ -248,12 +248,15 @@ def test_serve_refuses_a_store_it_cannot_use_in_one_line(tmp_path):
 def _demo_npz(samples: int) -> bytes:
     from sim.demonstration import ARRAY_FIELDS
 
-    arrays = {name: np.zeros((samples, *tail)) for name, tail in ARRAY_FIELDS.items()}
+    arrays: dict[str, np.ndarray] = {
+        name: np.zeros((samples, *tail)) for name, tail in ARRAY_FIELDS.items()
+    }
     arrays["t"] = np.arange(samples) * 0.01
     arrays["orientation"][:, 0] = 1.0
     arrays["position"][:, 0] = np.linspace(0, 0.01, samples)  # not all zeros: real pages
     buf = io.BytesIO()
-    np.savez(buf, **arrays, metadata=np.array(json.dumps({"rate": 100.0, "source": "import"})))
+    arrays["metadata"] = np.array(json.dumps({"rate": 100.0, "source": "import"}))
+    np.savez(buf, **arrays)  # pyright: ignore[reportArgumentType] - names, not options
     return buf.getvalue()
 
 
@@ -266,6 +269,7 @@ def test_a_full_store_refuses_writes_clearly_and_keeps_what_it_has(server, monke
     assert code == 2 and "already open" in err and err.strip().count("\n") == 0, err
     data = _demo_npz(1500)  # ~270 kB each: the 1 MB store takes two or three
     stored: list[int] = []
+    r, before = None, None
     for _ in range(10):
         before = http.get("/api/diagnostics").json()["store"]
         r = http.post("/api/demos", content=data, headers=NPZ)
@@ -273,6 +277,7 @@ def test_a_full_store_refuses_writes_clearly_and_keeps_what_it_has(server, monke
             break
         stored.append(r.json()["id"])
     assert stored, "not even one demonstration fitted"
+    assert r is not None
     assert r.status_code == 503, r.text
     assert r.json()["error"] == "store_full"
     assert "is full" in r.json()["detail"] and "nothing was stored" in r.json()["detail"]

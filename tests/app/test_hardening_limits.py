@@ -39,7 +39,8 @@ def _arrays(n: int) -> dict[str, np.ndarray]:
 def _npz(arrays: dict[str, np.ndarray], meta: dict | None = None, compressed=False) -> bytes:
     buf = io.BytesIO()
     save = np.savez_compressed if compressed else np.savez
-    save(buf, **arrays, metadata=np.array(json.dumps(meta or {"rate": 100.0})))
+    fields = {**arrays, "metadata": np.array(json.dumps(meta or {"rate": 100.0}))}
+    save(buf, **fields)  # pyright: ignore[reportArgumentType] - names, not options
     return buf.getvalue()
 
 
