@@ -80,6 +80,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     p = exp.add_parser("vibration", help="Table 1: insertion under fixture vibration")
     p.add_argument("--freqs", type=float, nargs="+", default=[0.5, 1.0, 1.5])
+    p.add_argument(
+        "--frequencies",
+        default=None,
+        help="comma-separated frequencies [Hz] (replaces --freqs), e.g. 0.25,0.5,1,2,3",
+    )
+    p.add_argument("--trials", type=int, default=4, help="trials per frequency (seeded phases)")
     p.add_argument("--amplitude-mm", type=float, default=1.0)
     p.add_argument("--model", default=None)
     p.add_argument("--out", required=True)

@@ -92,8 +92,6 @@ def assess_core(
     state: np.ndarray,
     min_ticks: int,
     hist: np.ndarray,
-    dev_hist: np.ndarray,
-    deviation: np.ndarray,
     ticks: int,
     hold: np.ndarray,
     period: float,
@@ -136,7 +134,6 @@ def assess_core(
             state[ax] = r
         s = state[ax]
         hist[k, ax] = s
-        dev_hist[k, ax] = deviation[ax]
         hold[ax] = hold[ax] + period if (s != 0 and s == prev) else 0.0
         changes = 0
         plus = False

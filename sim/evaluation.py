@@ -16,13 +16,48 @@ Per axis, every evaluation tick (10 ms by default):
   **translation** when one non-middle state has persisted for
   ``translation_hold`` seconds without any opposite state in the history
   (a lasting offset: the fixture moved); **none** otherwise;
-- vibration frequency: ``1 / (2 T_half)`` with ``T_half`` the median time
-  between entries into opposite states (+1 then -1, or -1 then +1);
-- vibration amplitude: sqrt(2) times the RMS deviation of the TCP from its
-  reference over the last one or two whole periods, after removing its
-  linear trend (the slow lag of the insertion itself): what the fixture made
-  the plug move. With the plug in the jack this underestimates the fixture's
-  own amplitude by at most the clearance (0.2 mm per side).
+- the class is also **vibration** on a lateral axis whose TCP motion has
+  reversed (below): a two-sided motion is never a translation once it has
+  reversed, whatever the force says.
+
+Amplitude and frequency come from what the controller measures, the TCP's
+deviation ``d = x_tcp - x_ref`` from its reference along the lateral axes
+(:data:`LATERAL_AXES`, where the fixture's slide can move the jack; the
+insertion's own push makes the deviation along z), folded at 1 kHz into
+per-tick extremes so that even a 5 Hz swing is seen at its peak. A reversal
+detector (:mod:`sim._swing_kernel`) confirms an extreme once the deviation
+has come back from it by ``max(reversal, reversal_fraction * swing)``, while
+the plug is in contact (``contact_force``; in free motion the deviation is the
+arm's own tracking error); a motion
+that stops without coming back (a shift) settles after ``settle`` s. What
+it has seen decides the estimate and how far it is trusted:
+
+- **trust 2** (about one period and a bit: three confirmed extremes with two
+  swings, and their two half periods, that agree within ``regular``):
+  amplitude = mean of the two half swings, frequency = 1 / (sum of the two
+  half periods);
+- **trust 1** (half a period and a bit: two extremes): amplitude = the last
+  half swing, frequency = 1 / (2 half period); or, for a slow first excursion
+  (it rose for ``slow_rise`` s or longer, a quarter period of <= 0.33 Hz),
+  the extreme's distance from the reference, which is the jack's nominal
+  centre (off by at most the clearance), so that a slow vibration is judged
+  before a whole swing has been seen. A half swing counts only when it passes
+  through the reference (a swing from an earlier small wobble to the first
+  peak is half of nothing);
+- **trust 0**: nothing reported yet.
+
+Whatever the trust, half the largest swing seen since the last extreme is a
+certain lower bound of the amplitude (``amplitude_floor``), so a growing or
+first vibration is judged mid-swing.
+
+The swings ride on the plug, which sits in the jack with 0.2 mm clearance per
+side but is held against one wall by the expected force, so it moves with the
+fixture to within about 0.1 mm from 0.2 to 5 Hz (after the latch it is
+locked in and reads up to 15% less at 4-5 Hz). The safety stop acts on
+trust >= 1 estimates, and on the floor, above
+``amplitude_limit + amplitude_margin / 2``: the resolution band is
+``[amplitude_limit, amplitude_limit + amplitude_margin]`` (1.0-1.2 mm by
+default): never a stop at or below 1.0 mm, always at or above 1.2 mm.
 
 Forces are the environment's force on the plug [N], base frame.
 """
@@ -35,10 +70,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim._admittance_kernel import assess_core, push_window
+from sim._swing_kernel import N_STATE, fold_deviation, reset_extremes, swing_estimate, swing_tick
 from sim.errors import InvalidParameter
 
 NONE, TRANSLATION, VIBRATION = 0, 1, 2
 CLASS_NAMES = ("none", "translation", "vibration")
+#: Base axes along which the fixture can move the jack (x, y; not the insertion axis z).
+#: The one place that says which deviation is the fixture's motion.
+LATERAL_AXES = (True, True, False)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -53,11 +92,23 @@ class EvaluationConfig:
         period: evaluation tick [s].
         vibration_changes: H at or above which swings count as vibration.
         translation_hold: how long a one-sided state must last to be translation [s].
-        amplitude_limit: vibration amplitude that stops the run [m] (paper: 1 mm).
-        amplitude_margin: the estimator's resolution [m]: a run stops once the estimate
-            exceeds ``amplitude_limit + amplitude_margin``. The default is the jack's
-            clearance (0.2 mm), by which the estimate can be off either way.
+        amplitude_limit: vibration amplitude at or below which a run never stops [m]
+            (paper: 1 mm).
+        amplitude_margin: width of the resolution band above the limit [m]: at or above
+            ``amplitude_limit + amplitude_margin`` a run always stops; the estimate's
+            threshold is the band's middle. The default is the jack's clearance (0.2 mm).
         force_limit: force magnitude that stops the run [N].
+        reversal: smallest retreat from an extreme that confirms a reversal [m].
+        reversal_fraction: the retreat must also be this fraction of the swing.
+        settle: a motion that makes no new extreme for this long without reversing
+            has settled (a shift) [s].
+        slow_rise: rise time from which a first excursion is judged from the reference [s].
+        swing_min: a reversal with at least this swing (peak to peak) is a vibration [m].
+        small_swing: smaller swings count as vibration when regular, from this size [m].
+        regular: relative tolerance for two swings (and half periods) to agree.
+        contact_force: |F| [N] that shows the plug touches something; the swing
+            tracker runs only within ``contact_hold`` s of such a sample (in free
+            motion the deviation is the arm's own tracking error, not the fixture's).
     """
 
     band_min: tuple[float, float, float] = (0.15, 0.15, 1.0)
@@ -71,6 +122,20 @@ class EvaluationConfig:
     amplitude_limit: float = 0.001
     amplitude_margin: float = 0.0002
     force_limit: float = 25.0
+    reversal: float = 0.00005
+    reversal_fraction: float = 0.5
+    settle: float = 1.5
+    slow_rise: float = 0.75
+    swing_min: float = 0.0003
+    small_swing: float = 0.00015
+    regular: float = 0.35
+    contact_force: float = 0.05
+    contact_hold: float = 1.0
+
+    @property
+    def amplitude_threshold(self) -> float:
+        """Estimate [m] above which the run stops: the resolution band's middle."""
+        return self.amplitude_limit + 0.5 * self.amplitude_margin
 
     def __post_init__(self) -> None:
         b = np.asarray(self.band_min, dtype=np.float64)
@@ -86,6 +151,15 @@ class EvaluationConfig:
             "amplitude_limit": (self.amplitude_limit, 1e-5, 0.01),
             "amplitude_margin": (self.amplitude_margin, 0.0, 0.005),
             "force_limit": (self.force_limit, 1.0, 200.0),
+            "reversal": (self.reversal, 1e-6, 0.002),
+            "reversal_fraction": (self.reversal_fraction, 0.0, 1.0),
+            "settle": (self.settle, 0.1, 10.0),
+            "slow_rise": (self.slow_rise, 0.05, 10.0),
+            "swing_min": (self.swing_min, 1e-5, 0.01),
+            "small_swing": (self.small_swing, 1e-6, 0.01),
+            "regular": (self.regular, 0.0, 1.0),
+            "contact_force": (self.contact_force, 0.0, 50.0),
+            "contact_hold": (self.contact_hold, 0.0, 10.0),
         }
         for name, (v, lo, hi) in checks.items():
             if not (isinstance(v, int | float) and math.isfinite(v) and lo <= v <= hi):
@@ -108,6 +182,10 @@ class Assessment:
         classification: overall class name (vibration > translation > none).
         amplitude: (3,) vibration amplitude estimate per axis [m] (0 unless vibration).
         frequency: (3,) vibration frequency estimate per axis [Hz] (0 unless vibration).
+        trust: (3,) how much of the swing the estimates have seen (0, 1, 2; module
+            docstring); the safety stop acts on trust >= 1.
+        amplitude_floor: (3,) a certain lower bound of the amplitude [m]: half the
+            largest swing seen since the last extreme (the stop acts on it too).
         mean_force: (3,) windowed mean force [N]. band: (3,) band half-width [N].
     """
 
@@ -117,12 +195,14 @@ class Assessment:
     classification: str
     amplitude: np.ndarray
     frequency: np.ndarray
+    trust: np.ndarray
+    amplitude_floor: np.ndarray
     mean_force: np.ndarray
     band: np.ndarray
 
 
 class ForceStateEvaluator:
-    """Streams forces at the control rate and assesses them at the evaluation rate."""
+    """Streams forces and deviations at the control rate; assesses them every tick."""
 
     def __init__(self, config: EvaluationConfig, dt: float) -> None:
         self.config = config
@@ -133,20 +213,28 @@ class ForceStateEvaluator:
         self._peak = np.zeros(2)  # largest |F| since the last tick, and overall [N]
         self._n_hist = max(2, round(config.history / config.period))
         self._states = np.zeros((self._n_hist, 3), dtype=np.int8)
-        self._dev = np.zeros((self._n_hist, 3))
         self._ticks = 0
         self._hold = np.zeros(3)
-        self._entries: list[list[tuple[float, int]]] = [[], [], []]  # (t, +-1) per axis
         self._band_min = np.asarray(config.band_min, dtype=np.float64)
         self._raw = np.zeros(3, dtype=np.int8)
         self._cand = np.zeros(3, dtype=np.int8)
         self._cand_time = np.zeros(3, dtype=np.int64)
         self._state = np.zeros(3, dtype=np.int8)
         self._min_ticks = max(1, round(config.min_state_time / config.period))
+        self.lateral = np.asarray(LATERAL_AXES, dtype=np.bool_)
+        self.extremes = np.zeros((4, 3))  # per-tick deviation max, t, min, t [m, s]
+        reset_extremes(self.extremes)
+        self._swing = np.zeros((3, N_STATE))
+        self._base_alpha = 1.0 - math.exp(-config.period / 0.5)
+        self._t_contact = -math.inf
 
     def push(self, force: np.ndarray) -> None:
         """Add one control-rate force sample (3,) [N] (compiled; about a microsecond)."""
         push_window(self._forces, self._ring, force, self._peak)
+
+    def fold(self, tcp: np.ndarray, x_ref: np.ndarray, t: float) -> None:
+        """Add one control-rate TCP position and its reference (3,) [m] at ``t`` [s]."""
+        fold_deviation(tcp, x_ref, t, self.extremes, self.lateral)
 
     def take_tick_peak(self) -> float:
         """Largest |F| [N] among the control-rate samples since the last call."""
@@ -163,7 +251,8 @@ class ForceStateEvaluator:
         self, t: float, f_exp: np.ndarray, f_sigma: np.ndarray, deviation: np.ndarray
     ) -> Assessment:
         """Evaluate at time ``t`` [s] given the expected force (3,) [N], its standard
-        deviation (3,) [N] and the TCP's deviation from its reference (3,) [m]."""
+        deviation (3,) [N] and the TCP's deviation from its reference (3,) [m] (used
+        when no control-rate deviation was folded in since the last tick)."""
         cfg = self.config
         mean, band = np.empty(3), np.empty(3)
         prev = np.empty(3, dtype=np.int8)
@@ -182,8 +271,6 @@ class ForceStateEvaluator:
             self._state,
             self._min_ticks,
             self._states,
-            self._dev,
-            deviation,
             self._ticks,
             self._hold,
             cfg.period,
@@ -195,49 +282,53 @@ class ForceStateEvaluator:
             changes,
             axis_class,
         )
-        s = self._state.copy()
-        for ax in np.flatnonzero((s != 0) & (s != prev)):
-            entries = self._entries[ax]
-            entries.append((t, int(s[ax])))
-            del entries[:-9]
         self._ticks += 1
-        n = min(self._ticks, self._n_hist)
-        vib = axis_class == VIBRATION
-        order = (np.arange(n) + (self._ticks - n)) % self._n_hist if vib.any() else None
-        freq = np.zeros(3)
-        amp = np.zeros(3)
-        for ax in (int(a) for a in np.flatnonzero(vib)):
-            assert order is not None
-            freq[ax] = self._frequency(ax, t)
-            amp[ax] = self._amplitude(order, n, ax, freq[ax])
-        overall = int(axis_class.max())
+        ext = self.extremes
+        if ext[2, 0] > ext[0, 0] and ext[2, 1] > ext[0, 1]:  # nothing folded this tick
+            fold_deviation(deviation, np.zeros(3), t, ext, self.lateral)
+        if self._peak[0] >= cfg.contact_force:
+            self._t_contact = t
+        swing_tick(
+            self._swing,
+            ext,
+            t,
+            self.lateral,
+            cfg.reversal,
+            cfg.reversal_fraction,
+            cfg.settle,
+            self._base_alpha,
+            t - self._t_contact <= cfg.contact_hold,
+        )
+        reset_extremes(ext)
+        amp, freq = np.empty(3), np.empty(3)
+        trust = np.empty(3, dtype=np.int64)
+        lower = np.empty(3)
+        reversed_ = np.empty(3, dtype=np.bool_)
+        swing_estimate(
+            self._swing,
+            self.lateral,
+            cfg.slow_rise,
+            cfg.swing_min,
+            cfg.small_swing,
+            cfg.regular,
+            amp,
+            freq,
+            trust,
+            lower,
+            reversed_,
+        )
+        axis_class[reversed_] = VIBRATION
+        quiet = axis_class != VIBRATION
+        amp[quiet], freq[quiet], trust[quiet], lower[quiet] = 0.0, 0.0, 0, 0.0
         return Assessment(
-            state=s,
+            state=self._state.copy(),
             changes=changes,
             axis_class=axis_class,
-            classification=CLASS_NAMES[overall],
+            classification=CLASS_NAMES[int(axis_class.max())],
             amplitude=amp,
             frequency=freq,
+            trust=trust,
+            amplitude_floor=lower,
             mean_force=mean,
             band=band,
         )
-
-    def _amplitude(self, order: np.ndarray, n: int, ax: int, freq: float) -> float:
-        """sqrt(2) x RMS of the detrended deviation over whole periods (at least one)."""
-        cfg = self.config
-        per = round(1.0 / (freq * cfg.period)) if freq > 0 else n
-        periods = max(1, min(n // max(per, 1), 2))
-        m = max(3, min(n, periods * per))
-        dev = self._dev[order[-m:], ax]
-        x = np.arange(m, dtype=np.float64)
-        slope, icpt = np.polyfit(x, dev, 1)
-        resid = dev - (slope * x + icpt)
-        return float(np.sqrt(2.0) * resid.std())
-
-    def _frequency(self, ax: int, t: float) -> float:
-        """1 / (2 x median half-period) between entries into opposite states."""
-        recent = [e for e in self._entries[ax] if t - e[0] <= 2.0 * self.config.history]
-        halves = [b[0] - a[0] for a, b in zip(recent, recent[1:], strict=False) if a[1] != b[1]]
-        if not halves:
-            return 0.0
-        return float(1.0 / (2.0 * np.median(halves)))

@@ -10,14 +10,17 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
 from sim.cell import Cell
 from sim.disturbance import Disturbance
 from sim.errors import InvalidParameter
+from sim.evaluation import CLASS_NAMES
 from sim.execution import ExecutionConfig, ExecutionResult, Executor
 from sim.reference import Reference
+from sim.run_summary import force_figures
 
 Progress = Callable[[float], None]
 CONTROLLERS = ("admittance", "impedance")
@@ -49,24 +52,60 @@ def _parallel(
     return [r for r in results if r is not None]
 
 
-def table_row(freq_hz: float, controller: str, result: ExecutionResult) -> dict[str, object]:
-    """One row of Table 1: average force components over the insertion [N], peak |F|."""
+#: Table 1's figures (per row: the mean over the trials, and ``<key>_std``).
+FIGURES = ("avg_fx", "avg_fy", "avg_fz", "avg_abs_fy", "p95_abs_fy", "peak_f")
+
+
+def trial_figures(result: ExecutionResult) -> dict[str, float]:
+    """One trial's Table 1 figures over its vibration window [N]."""
     s = result.summary
-    avg = s["avg_force_n"]
-    avg_abs = s["avg_abs_force_n"]
-    assert isinstance(avg, list) and isinstance(avg_abs, list)
+    win: Any = s["vibration_window"] or force_figures(result.record, s["engaged_s"], None)  # type: ignore[arg-type]
+    avg = win["avg_f"]
     return {
-        "freq_hz": float(freq_hz),
-        "controller": controller,
         "avg_fx": float(avg[0]),
-        "avg_fy": float(avg[1]),
+        "avg_fy": float(win["avg_fy"]),
         "avg_fz": float(avg[2]),
-        "avg_abs_fy": float(avg_abs[1]),
+        "avg_abs_fy": float(win["avg_abs_fy"]),
+        "p95_abs_fy": float(win["p95_abs_fy"]),
         "peak_f": float(s["peak_force_n"]),  # type: ignore[arg-type]
-        "success": bool(s["success"]),
-        "stopped": bool(s["stopped"]),
-        "classification": s["classification"],
     }
+
+
+def table_row(
+    freq_hz: float, controller: str, results: Sequence[ExecutionResult]
+) -> dict[str, object]:
+    """One row of Table 1: each figure's mean over the trials and its standard deviation
+    (``<figure>_std``) [N]; success and stop over all trials."""
+    figs = [trial_figures(r) for r in results]
+    row: dict[str, object] = {"freq_hz": float(freq_hz), "controller": controller}
+    for k in FIGURES:
+        v = np.array([f[k] for f in figs])
+        row[k] = float(v.mean())
+        row[f"{k}_std"] = float(v.std(ddof=1)) if v.size > 1 else 0.0
+    classes = [str(r.summary["classification"]) for r in results]
+    row.update(
+        trials=len(results),
+        success=all(bool(r.summary["success"]) for r in results),
+        stopped=any(bool(r.summary["stopped"]) for r in results),
+        classification=max(classes, key=CLASS_NAMES.index),
+    )
+    return row
+
+
+def spread(rows: Sequence[dict[str, object]], controller: str, key: str) -> dict[str, float]:
+    """Spread of ``key`` across frequencies for one controller: max - min [N], its
+    mean [N] and their ratio."""
+    v = np.array([float(r[key]) for r in rows if r["controller"] == controller])  # type: ignore[arg-type]
+    mean = float(np.mean(np.abs(v)))
+    rng = float(v.max() - v.min())
+    return {"range": rng, "mean": float(v.mean()), "relative": rng / mean if mean > 0 else 0.0}
+
+
+def trial_phases(trials: int, seed: int) -> list[float]:
+    """Seeded vibration phases at onset [rad], one per trial, spread over the cycle
+    (trial ``i`` draws within ``[2 pi i / n, 2 pi (i + 1) / n)``)."""
+    rng = np.random.default_rng(seed)
+    return [float(2.0 * np.pi * (i + rng.random()) / trials) for i in range(trials)]
 
 
 def vibration_experiment(
@@ -74,6 +113,8 @@ def vibration_experiment(
     *,
     freqs: Sequence[float] = (0.5, 1.0, 1.5),
     amplitude: float = 0.001,
+    trials: int = 1,
+    seed: int = 0,
     config: ExecutionConfig | None = None,
     progress: Progress | None = None,
     workers: int = 2,
@@ -81,23 +122,43 @@ def vibration_experiment(
     """Insert under Y vibration at each frequency (shift 0, R_c = 1), with admittance and,
     as the baseline, impedance only (same inner gains, same expected-force feedforward).
 
-    Returns ``{"rows": [...], "results": {(freq, controller): ExecutionResult}}``.
+    Each frequency runs ``trials`` times, each with its own seeded phase at onset
+    (:func:`trial_phases`; the same phases for both controllers); rows report the
+    mean and standard deviation over the trials (the paper's Table 1 averages four).
+
+    Returns ``{"rows": [...], "spread": {controller: {figure: ...}}, "results":
+    {(freq, controller): first trial's ExecutionResult}, "trials": {(freq, controller):
+    [ExecutionResult, ...]}, "phases": [...]}``.
     """
     if not freqs:
         raise InvalidParameter("freqs must name at least one frequency [Hz]")
+    if not 1 <= trials <= 50:
+        raise InvalidParameter(f"trials must be within [1, 50], got {trials}")
     base = config or ExecutionConfig()
     base = replace(base, admittance=replace(base.admittance, rc=1.0))
+    phases = trial_phases(trials, seed)
     keys, jobs = [], []
     for f in freqs:
         dist = Disturbance(kind="vibration", amplitude=amplitude, frequency=float(f))
         for ctrl in CONTROLLERS:
-            keys.append((float(f), ctrl))
-            jobs.append((dist, replace(base, use_admittance=ctrl == "admittance")))
-    results = _parallel(jobs, reference, progress, workers)
-    rows = [table_row(f, c, r) for (f, c), r in zip(keys, results, strict=True)]
+            for ph in phases:
+                keys.append((float(f), ctrl))
+                cfg = replace(base, use_admittance=ctrl == "admittance", onset_phase=ph)
+                jobs.append((dist, cfg))
+    results: dict[tuple[float, str], list[ExecutionResult]] = {}
+    for key, r in zip(keys, _parallel(jobs, reference, progress, workers), strict=True):
+        results.setdefault(key, []).append(r)
+    rows = [table_row(f, c, rs) for (f, c), rs in results.items()]
+    spreads = {
+        c: {k: spread(rows, c, k) for k in ("avg_abs_fy", "avg_fy", "p95_abs_fy")}
+        for c in CONTROLLERS
+    }
     return {
         "rows": rows,
-        "results": dict(zip(keys, results, strict=True)),
+        "spread": spreads,
+        "results": {k: rs[0] for k, rs in results.items()},
+        "trials": results,
+        "phases": phases,
         "amplitude_m": amplitude,
     }
 

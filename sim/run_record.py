@@ -24,6 +24,7 @@ TRACE_FIELDS: dict[str, tuple[int, ...]] = {
     "rc": (3,),  # admittance weight per axis
     "amplitude": (3,),  # vibration amplitude estimate [m]
     "frequency": (3,),  # vibration frequency estimate [Hz]
+    "trust": (3,),  # how much of the swing the estimates have seen (0, 1, 2)
     "fixture": (),  # fixture offset along Y [m]
     "depth": (),  # [m]
     "latch": (),  # 0 / 1
@@ -96,6 +97,7 @@ class RunRecorder:
             int(a.axis_class.max()),
             a.amplitude,
             a.frequency,
+            a.trust,
         )
 
     def sample_plain(
@@ -105,7 +107,7 @@ class RunRecorder:
         if not self._due(s.time):
             return
         z = np.zeros(3)
-        self._append(s, x_ref, f_exp, rc, command, z, z, z, 0, z, z)
+        self._append(s, x_ref, f_exp, rc, command, z, z, z, 0, z, z, z)
 
     def _append(
         self,
@@ -120,6 +122,7 @@ class RunRecorder:
         cls,
         amp,
         freq,
+        trust,
     ) -> None:
         r = self._rows
         r["t"].append(s.time)
@@ -135,6 +138,7 @@ class RunRecorder:
         r["rc"].append(np.array(rc))
         r["amplitude"].append(np.array(amp))
         r["frequency"].append(np.array(freq))
+        r["trust"].append(np.array(trust, dtype=np.float64))
         r["fixture"].append(s.fixture_offset)
         r["depth"].append(s.depth)
         r["latch"].append(1.0 if s.latch else 0.0)

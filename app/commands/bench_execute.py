@@ -2,10 +2,11 @@
 
 Figures (one JSON object):
     admittance_us: the per-step outer loop (wrist force, admittance law,
-        evaluation window) [us], timed by calling it as the control loop does,
-        in contact.
-    evaluation_us_per_step: the force-state evaluation at 100 Hz, amortised over
-        the 10 control steps of each tick [us].
+        evaluation window, deviation extremes for the swing tracker) [us], timed
+        by calling it as the control loop does, in contact.
+    evaluation_us_per_step: the force-state evaluation at 100 Hz (states, classes,
+        swing tracker, amplitude and frequency), amortised over the 10 control
+        steps of each tick [us], on a vibrating deviation.
     overhead_us: their sum (goal <= 10 us).
     run_rtf: sim seconds per wall second of a whole run (1 mm 1 Hz vibration).
     experiment_vibration_s: wall time of the vibration experiment (3 frequencies
@@ -61,7 +62,16 @@ def measure() -> dict[str, float]:
     zero = np.zeros(3)
     ticks = 2000
     ev = session.evaluator
-    t_eval = _best(lambda: [ev.assess(st.time + k * 0.01, zero, zero, zero) for k in range(ticks)])
+    ev.push(np.array([0.0, 0.0, 1.0]))  # in contact: the swing tracker runs
+    # a 1 mm, 1 Hz swing along y, one sample per tick (the worst case folds 10 more)
+    devs = [np.array([0.0, 1e-3 * np.sin(2 * np.pi * 0.01 * k), 0.0]) for k in range(ticks)]
+
+    def ticks_once() -> None:
+        for k in range(ticks):
+            ev.fold(devs[k], zero, st.time + k * 0.01)
+            ev.assess(st.time + k * 0.01, zero, zero, devs[k])
+
+    t_eval = _best(ticks_once)
     eval_us = t_eval / ticks / session.ticks * 1e6
     t0 = time.perf_counter()
     res = Executor(Cell(), reference).run(

@@ -1,12 +1,16 @@
 """``lfd-studio experiment vibration|disturbance``: the paper's experiments.
 
 ``vibration`` learns from six scripted demonstrations (or takes ``--model``),
-inserts under fixture vibration in Y at each frequency with admittance and
-with impedance only, prints Table 1 (frequency, average FX, FY, FZ over the
-insertion) plus peak |F|, success and stop per row, and writes ``table1.csv``,
-``figure6_forces.png``, ``figure7_trajectory.png`` and ``results.json`` into
-``--out``. ``disturbance`` runs the labelled sweep and reports the
-classification accuracy.
+inserts under fixture vibration in Y at each frequency (``--freqs`` or
+``--frequencies 0.25,0.5,1``) with admittance and with impedance only,
+``--trials`` times each (default 4, seeded phases at onset), prints Table 1
+(per frequency and controller, the mean over the trials of mean |FY|, signed
+mean FY and the 95th percentile |FY| over the vibration window, with their
+standard deviations, plus FX, FZ, peak |F|, success and stop) and the spread
+across frequencies, and writes ``table1.csv``, ``figure6_forces.png``,
+``figure7_trajectory.png``, ``figure_frequency_response.png`` (mean |FY|
+against frequency for both controllers) and ``results.json`` into ``--out``.
+``disturbance`` runs the labelled sweep and reports the classification accuracy.
 """
 
 from __future__ import annotations
@@ -21,17 +25,14 @@ from typing import Any
 
 from sim import Cell
 from sim.errors import InvalidParameter
-from sim.experiments import disturbance_sweep, vibration_experiment
+from sim.experiments import FIGURES, disturbance_sweep, vibration_experiment
 from sim.reference import Reference
 
 _FIELDS = (
     "freq_hz",
     "controller",
-    "avg_fx",
-    "avg_fy",
-    "avg_fz",
-    "avg_abs_fy",
-    "peak_f",
+    "trials",
+    *(f"{k}{s}" for k in FIGURES for s in ("", "_std")),
     "success",
     "stopped",
     "classification",
@@ -112,9 +113,56 @@ def _plots(results: dict, out: Path) -> list[str]:
     return [str(f6), str(f7)]
 
 
+def _response_plot(rows: list[dict[str, Any]], out: Path) -> str:
+    """Mean |FY| over the vibration window against frequency, both controllers."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    for ctrl, style in (("admittance", "o-"), ("impedance", "s--")):
+        rs = sorted((r for r in rows if r["controller"] == ctrl), key=lambda r: r["freq_hz"])
+        ax.errorbar(
+            [r["freq_hz"] for r in rs],
+            [r["avg_abs_fy"] for r in rs],
+            yerr=[r["avg_abs_fy_std"] for r in rs],
+            fmt=style,
+            capsize=3,
+            label=ctrl,
+        )
+    ax.set_xlabel("vibration frequency [Hz]")
+    ax.set_ylabel("mean |FY| [N]")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    path = out / "figure_frequency_response.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return str(path)
+
+
+def _freqs(args: argparse.Namespace) -> list[float]:
+    if args.frequencies is None:
+        return list(args.freqs)
+    try:
+        freqs = [float(v) for v in args.frequencies.split(",") if v.strip()]
+    except ValueError:
+        raise InvalidParameter(
+            f"--frequencies must be comma-separated numbers [Hz], got {args.frequencies!r}"
+        ) from None
+    if not freqs:
+        raise InvalidParameter("--frequencies must name at least one frequency [Hz]")
+    return freqs
+
+
 def _vibration(args: argparse.Namespace) -> int:
     if not 0 < args.amplitude_mm <= 5:
         raise InvalidParameter(f"--amplitude-mm must be in (0, 5], got {args.amplitude_mm:g}")
+    if not 1 <= args.trials <= 50:
+        raise InvalidParameter(f"--trials must be within [1, 50], got {args.trials}")
+    args.freqs = _freqs(args)
     for f in args.freqs:
         if not 0 < f <= 5:
             raise InvalidParameter(f"--freqs values must be in (0, 5] Hz, got {f:g}")
@@ -126,6 +174,7 @@ def _vibration(args: argparse.Namespace) -> int:
         reference,
         freqs=args.freqs,
         amplitude=args.amplitude_mm * 1e-3,
+        trials=args.trials,
         progress=_progress(args.json, "runs"),
     )
     rows = exp["rows"]
@@ -135,8 +184,12 @@ def _vibration(args: argparse.Namespace) -> int:
         for row in rows:  # type: ignore[union-attr]
             w.writerow({k: row[k] for k in _FIELDS})
     figures = _plots(exp["results"], out)  # type: ignore[arg-type]
+    figures.append(_response_plot(rows, out))  # type: ignore[arg-type]
     summary = {
         "rows": rows,
+        "spread": exp["spread"],
+        "trials": args.trials,
+        "phases_rad": exp["phases"],
         "amplitude_mm": args.amplitude_mm,
         "table_csv": str(out / "table1.csv"),
         "figures": figures,
@@ -146,17 +199,25 @@ def _vibration(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary))
     else:
-        print(f"Table 1: average force over the insertion, vibration {args.amplitude_mm:g} mm in Y")
         print(
-            f"{'freq':>6} {'controller':>11} {'avg FX':>8} {'avg FY':>8} {'avg FZ':>8} "
-            f"{'|FY|':>7} {'peak|F|':>8} {'success':>8} {'stopped':>8}"
+            f"Table 1: force over the vibration window, {args.amplitude_mm:g} mm in Y, "
+            f"mean (std) of {args.trials} trials"
+        )
+        print(
+            f"{'freq':>6} {'controller':>11} {'avg FX':>8} {'avg FZ':>8} {'mean|FY|':>15} "
+            f"{'mean FY':>16} {'p95|FY|':>15} {'peak|F|':>8} {'success':>8} {'stopped':>8}"
         )
         for r in rows:  # type: ignore[union-attr]
             print(
-                f"{r['freq_hz']:6.2f} {r['controller']:>11} {r['avg_fx']:8.4f} {r['avg_fy']:8.4f} "
-                f"{r['avg_fz']:8.4f} {r['avg_abs_fy']:7.4f} {r['peak_f']:8.3f} "
+                f"{r['freq_hz']:6.2f} {r['controller']:>11} {r['avg_fx']:8.4f} {r['avg_fz']:8.4f} "
+                f"{r['avg_abs_fy']:7.4f} ({r['avg_abs_fy_std']:.4f}) "
+                f"{r['avg_fy']:8.4f} ({r['avg_fy_std']:.4f}) "
+                f"{r['p95_abs_fy']:7.4f} ({r['p95_abs_fy_std']:.4f}) {r['peak_f']:8.3f} "
                 f"{r['success']!s:>8} {r['stopped']!s:>8}"
             )
+        for ctrl, sp in exp["spread"].items():  # type: ignore[union-attr]
+            text = ", ".join(f"{k} {v['relative']:.1%}" for k, v in sp.items())
+            print(f"spread across frequencies ({ctrl}): {text}")
         print(f"wrote {out / 'table1.csv'}, {', '.join(figures)}")
     return 0
 

@@ -17,7 +17,8 @@ from sim.reference import Reference
 
 @pytest.fixture(scope="module")
 def vibration_table(reference):
-    return vibration_experiment(reference, freqs=(0.5, 1.0, 1.5), amplitude=0.001)
+    """Table 1 as the paper reports it: four seeded trials per frequency."""
+    return vibration_experiment(reference, freqs=(0.5, 1.0, 1.5), amplitude=0.001, trials=4)
 
 
 def test_reference_is_safe_by_the_dry_run(reference) -> None:
@@ -31,11 +32,30 @@ def test_vibration_1mm_all_succeed_with_admittance_and_fy_stays_consistent(vibra
     assert [r["freq_hz"] for r in rows] == [0.5, 1.0, 1.5]
     assert all(r["success"] and not r["stopped"] for r in rows)
     fy = np.array([r["avg_abs_fy"] for r in rows])
-    assert (fy.max() - fy.min()) <= 0.2 * fy.mean()
+    assert (fy.max() - fy.min()) <= 0.1 * fy.mean()
+    assert vibration_table["spread"]["admittance"]["avg_abs_fy"]["relative"] <= 0.1
     for r in rows:
-        res = vibration_table["results"][(r["freq_hz"], "admittance")]
-        assert res.record.latch[-1] == 1.0
-        assert res.record.depth[-1] >= 0.014
+        assert r["trials"] == 4 and r["avg_abs_fy_std"] > 0
+        for res in vibration_table["trials"][(r["freq_hz"], "admittance")]:
+            assert res.record.latch[-1] == 1.0
+            assert res.record.depth[-1] >= 0.014
+
+
+def test_admittance_p95_fy_is_at_most_06_of_impedance_only(vibration_table):
+    by = {(r["freq_hz"], r["controller"]): r for r in vibration_table["rows"]}
+    for f in (0.5, 1.0, 1.5):
+        adm, imp = by[(f, "admittance")], by[(f, "impedance")]
+        assert adm["p95_abs_fy"] <= 0.6 * imp["p95_abs_fy"], f
+        assert set(adm) >= {"avg_abs_fy", "avg_fy", "p95_abs_fy", "avg_fy_std"}
+
+
+def test_trials_meet_the_insertion_at_different_phases(vibration_table):
+    phases = vibration_table["phases"]
+    assert len(phases) == 4 and len(set(phases)) == 4
+    assert all(0.0 <= p < 2 * np.pi for p in phases)
+    onsets = [r.summary["onset_s"] for r in vibration_table["trials"][(1.0, "admittance")]]
+    engaged = [r.summary["engaged_s"] for r in vibration_table["trials"][(1.0, "admittance")]]
+    assert len(set(onsets)) == 4 and all(o <= e for o, e in zip(onsets, engaged, strict=True))
 
 
 def test_admittance_peak_force_is_lower_than_impedance_only(vibration_table):

@@ -1,0 +1,196 @@
+"""Compiled swing tracking of the TCP's deviation from its reference (numba).
+
+The control loop folds every 1 kHz deviation sample into per-tick extremes
+(:func:`fold_deviation`); once per evaluation tick :func:`swing_tick` feeds
+those extremes to a reversal detector per axis, which keeps the last few
+confirmed extremes (value and time). :mod:`sim.evaluation` turns them into
+amplitude, frequency and trust; its module docstring states the method.
+
+State layout, one row per axis (``swing`` (3, N_STATE) float64):
+
+- ``DIR``: direction of the motion in progress (+1 rising, -1 falling, 0 quiet);
+- ``EXT``, ``T_EXT``: running extreme of the motion in progress [m], its time [s];
+- ``BASE``: the quiet baseline the first excursion is measured from [m];
+- ``T_START``: when the motion in progress left the previous extreme or the baseline [s];
+- ``N``: confirmed extremes since the tracker was last quiet;
+- ``E0..E2``, ``TE0..TE2``, ``R0..R2``: the last three confirmed extremes [m], their times
+  [s] and rise times (from the last crossing of the reference) [s], newest first;
+- ``T_ZERO``, ``SIGN``: when the deviation last crossed zero (the reference) [s], and
+  its sign since.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+DIR, EXT, T_EXT, BASE, T_START, N = 0, 1, 2, 3, 4, 5
+E0, TE0, R0 = 6, 9, 12
+T_ZERO, SIGN = 15, 16
+N_STATE = 17
+
+
+@njit(cache=True, nogil=True)
+def fold_deviation(
+    tcp: np.ndarray, x_ref: np.ndarray, t: float, ext: np.ndarray, lateral: np.ndarray
+) -> None:
+    """Fold one deviation sample ``tcp - x_ref`` (3,) [m] at time ``t`` [s] into ``ext``
+    (4, 3): rows max, time of max, min, time of min (reset by :func:`reset_extremes`).
+    Only axes with ``lateral[ax]`` are tracked."""
+    for ax in range(3):
+        if not lateral[ax]:
+            continue
+        d = tcp[ax] - x_ref[ax]
+        if d > ext[0, ax]:
+            ext[0, ax] = d
+            ext[1, ax] = t
+        if d < ext[2, ax]:
+            ext[2, ax] = d
+            ext[3, ax] = t
+
+
+@njit(cache=True, nogil=True)
+def reset_extremes(ext: np.ndarray) -> None:
+    for ax in range(3):
+        ext[0, ax] = -np.inf
+        ext[2, ax] = np.inf
+
+
+@njit(cache=True, nogil=True)
+def _confirm(s: np.ndarray, ax: int) -> None:
+    for j in (2, 1):
+        s[ax, E0 + j] = s[ax, E0 + j - 1]
+        s[ax, TE0 + j] = s[ax, TE0 + j - 1]
+        s[ax, R0 + j] = s[ax, R0 + j - 1]
+    s[ax, E0] = s[ax, EXT]
+    s[ax, TE0] = s[ax, T_EXT]
+    s[ax, R0] = s[ax, T_EXT] - s[ax, T_ZERO]
+    s[ax, N] += 1.0
+    s[ax, T_START] = s[ax, T_EXT]
+
+
+@njit(cache=True, nogil=True)
+def swing_tick(
+    s: np.ndarray,
+    ext: np.ndarray,
+    t: float,
+    lateral: np.ndarray,
+    reversal: float,
+    fraction: float,
+    settle: float,
+    base_alpha: float,
+    active: bool,
+) -> None:
+    """Advance the reversal detector of every lateral axis by one tick.
+
+    A motion starts when the deviation leaves the baseline by ``reversal`` [m]; its
+    extreme is confirmed once the deviation has come back from it by
+    ``max(reversal, fraction * |extreme - anchor|)`` (anchor: the previous confirmed
+    extreme, or the baseline). A motion that makes no new extreme for ``settle`` s
+    without reversing has settled (a shift): the tracker goes quiet there. While quiet
+    the baseline follows the deviation (first order, ``base_alpha`` per tick).
+    ``active`` False (no contact: the fixture cannot move the plug) keeps it quiet.
+    """
+    for ax in range(3):
+        if not lateral[ax] or ext[2, ax] > ext[0, ax]:
+            continue
+        hi, t_hi, lo, t_lo = ext[0, ax], ext[1, ax], ext[2, ax], ext[3, ax]
+        if not active:
+            s[ax, DIR], s[ax, N], s[ax, T_START] = 0.0, 0.0, t
+            s[ax, BASE] = 0.5 * (hi + lo)
+            continue
+        sign = 1.0 if hi + lo > 0.0 else -1.0
+        if sign != s[ax, SIGN] or (hi > 0.0 and lo < 0.0):
+            s[ax, SIGN], s[ax, T_ZERO] = sign, t
+        d = s[ax, DIR]
+        if d == 0.0:
+            if hi - s[ax, BASE] >= reversal:
+                s[ax, DIR], s[ax, EXT], s[ax, T_EXT] = 1.0, hi, t_hi
+            elif s[ax, BASE] - lo >= reversal:
+                s[ax, DIR], s[ax, EXT], s[ax, T_EXT] = -1.0, lo, t_lo
+            else:
+                s[ax, BASE] += base_alpha * (0.5 * (hi + lo) - s[ax, BASE])
+                s[ax, T_START] = t
+            continue
+        anchor = s[ax, E0] if s[ax, N] > 0 else s[ax, BASE]
+        if d > 0.0:
+            if hi > s[ax, EXT]:
+                s[ax, EXT], s[ax, T_EXT] = hi, t_hi
+            back = s[ax, EXT] - lo if t_lo >= s[ax, T_EXT] else 0.0  # a min after the max
+            if back >= max(reversal, fraction * abs(s[ax, EXT] - anchor)):
+                _confirm(s, ax)
+                s[ax, DIR], s[ax, EXT], s[ax, T_EXT] = -1.0, lo, t_lo
+        else:
+            if lo < s[ax, EXT]:
+                s[ax, EXT], s[ax, T_EXT] = lo, t_lo
+            back = hi - s[ax, EXT] if t_hi >= s[ax, T_EXT] else 0.0
+            if back >= max(reversal, fraction * abs(s[ax, EXT] - anchor)):
+                _confirm(s, ax)
+                s[ax, DIR], s[ax, EXT], s[ax, T_EXT] = 1.0, hi, t_hi
+        if t - s[ax, T_EXT] > settle:
+            s[ax, DIR] = 0.0
+            s[ax, N] = 0.0
+            s[ax, BASE] = 0.5 * (hi + lo)
+            s[ax, T_START] = t
+
+
+@njit(cache=True, nogil=True)
+def _similar(a: float, b: float, tol: float) -> bool:
+    return a > 0.0 and b > 0.0 and abs(a - b) <= tol * max(a, b)
+
+
+@njit(cache=True, nogil=True)
+def swing_estimate(
+    s: np.ndarray,
+    lateral: np.ndarray,
+    slow_rise: float,
+    swing_min: float,
+    small_swing: float,
+    regular: float,
+    out_amp: np.ndarray,
+    out_freq: np.ndarray,
+    out_trust: np.ndarray,
+    out_lower: np.ndarray,
+    out_reversed: np.ndarray,
+) -> None:
+    """Amplitude [m], frequency [Hz], trust (0, 1, 2), the amplitude's certain lower
+    bound [m] and the two-sided flag per axis, from the tracker state ``s`` (see
+    :mod:`sim.evaluation` for what each trust level has seen)."""
+    for ax in range(3):
+        out_amp[ax] = 0.0
+        out_freq[ax] = 0.0
+        out_trust[ax] = 0
+        out_lower[ax] = 0.0
+        out_reversed[ax] = False
+        n = s[ax, N]
+        if not lateral[ax] or n < 1.0:
+            continue
+        s1 = abs(s[ax, E0] - s[ax, E0 + 1]) if n >= 2.0 else 0.0
+        s2 = abs(s[ax, E0 + 1] - s[ax, E0 + 2]) if n >= 3.0 else 0.0
+        h1 = s[ax, TE0] - s[ax, TE0 + 1] if n >= 2.0 else 0.0
+        h2 = s[ax, TE0 + 1] - s[ax, TE0 + 2] if n >= 3.0 else 0.0
+        partial = abs(s[ax, EXT] - s[ax, E0])
+        out_lower[ax] = 0.5 * max(partial, s1)
+        if n >= 3.0 and _similar(s1, s2, regular) and _similar(h1, h2, regular):
+            out_amp[ax] = 0.25 * (s1 + s2)
+            out_freq[ax] = 1.0 / (h1 + h2) if h1 + h2 > 0.0 else 0.0
+            out_trust[ax] = 2
+        elif n >= 2.0 and s[ax, E0] * s[ax, E0 + 1] < 0.0:
+            # a swing through the reference (the jack's nominal centre)
+            out_amp[ax] = 0.5 * s1
+            out_freq[ax] = 0.5 / h1 if h1 > 0.0 else 0.0
+            out_trust[ax] = 1
+        elif s[ax, R0] >= slow_rise and (n < 2.0 or s[ax, E0] * s[ax, E0 + 1] >= 0.0):
+            # the first excursion of a slow motion, measured from the reference
+            out_amp[ax] = abs(s[ax, E0])
+            out_freq[ax] = 0.25 / s[ax, R0]
+            out_trust[ax] = 1
+        first = abs(s[ax, E0] - s[ax, BASE]) if n < 2.0 else 0.0
+        big = max(s1, first) >= swing_min
+        steady = (
+            n >= 3.0
+            and min(s1, s2) >= small_swing
+            and _similar(s1, s2, regular)
+            and _similar(h1, h2, regular)
+        )
+        out_reversed[ax] = big or steady

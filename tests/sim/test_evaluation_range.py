@@ -1,0 +1,90 @@
+"""The force-state evaluation across the fixture's range (0.2-5 Hz): amplitude and
+frequency from the TCP's motion, the safety stop's resolution band, shift vs vibration.
+
+Each case is one real run of the reference learned from the six scripted
+demonstrations; the estimator never reads the fixture's ground truth.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim import Cell, Disturbance
+from sim.evaluation import EvaluationConfig
+from sim.execution import Executor
+
+
+def _run(reference, disturbance):
+    return Executor(Cell(), reference).run(disturbance)
+
+
+@pytest.mark.parametrize("freq", [0.3, 0.5, 1.0, 2.0, 4.0])
+def test_amplitude_estimate_within_15_percent_once_trusted(reference, freq):
+    res = _run(reference, Disturbance(kind="vibration", amplitude=0.001, frequency=freq))
+    rec = res.record
+    assert res.outcome == "success"
+    # during the insertion: from onset until the latch locks the plug in the jack
+    after = (rec.t >= res.summary["onset_s"]) & (rec.t < res.summary["latch_s"])
+    trusted = (rec.trust[:, 1] >= 1) & after
+    assert trusted.sum() >= 10, "the evaluator never trusted its estimate"
+    amp = rec.amplitude[trusted, 1]
+    assert np.all(np.abs(amp - 0.001) <= 0.15e-3), (amp.min(), amp.max())
+    firm = (rec.trust[:, 1] == 2) & after
+    if firm.any():  # a whole period seen: the frequency too
+        assert np.median(rec.frequency[firm, 1]) == pytest.approx(freq, rel=0.1)
+    # trusted no later than one period (and a quarter, for the confirming retreat)
+    first = rec.t[np.argmax(trusted)] - res.summary["onset_s"]
+    assert first <= 1.25 / freq
+
+
+@pytest.mark.parametrize("freq", [0.25, 3.0])
+def test_15mm_vibration_stops_within_a_period_before_the_latch(reference, freq):
+    res = _run(reference, Disturbance(kind="vibration", amplitude=0.0015, frequency=freq))
+    s = res.summary
+    assert res.outcome == "stopped"
+    assert s["stop_s"] - s["onset_s"] <= 1.0 / freq
+    assert not s["stop_too_late"] and not s["latch"]
+    kinds = [e["kind"] for e in res.record.events]
+    assert kinds.index("stop") < kinds.index("hold") < kinds.index("backed_off")
+    stop = next(e for e in res.record.events if e["kind"] == "stop")
+    assert "vibration amplitude" in stop["reason"] and "along y" in stop["reason"]
+
+
+@pytest.mark.parametrize("freq", [0.25, 3.0])
+def test_1mm_vibration_never_stops(reference, freq):
+    res = _run(reference, Disturbance(kind="vibration", amplitude=0.001, frequency=freq))
+    assert res.outcome == "success", res.record.events
+    assert res.summary["classification"] == "vibration"
+    assert res.record.amplitude.max() <= EvaluationConfig().amplitude_threshold
+
+
+def test_3mm_step_shift_is_translation_and_does_not_stop(reference):
+    res = _run(reference, Disturbance(kind="shift", shift=0.003))
+    assert res.outcome == "success"
+    assert res.summary["classification"] == "translation"
+    assert not np.any(res.record.classification == 2)
+
+
+def test_slow_two_sided_motion_is_vibration_once_it_reversed(reference):
+    """0.25 Hz: the first excursion lasts a second; after the fixture reverses, the
+    axis is never called a translation again."""
+    res = _run(reference, Disturbance(kind="vibration", amplitude=0.0008, frequency=0.25))
+    rec = res.record
+    cls = rec.axis_class[:, 1]
+    first_vib = np.argmax(cls == 2)
+    assert cls[first_vib] == 2
+    assert rec.t[first_vib] - res.summary["onset_s"] <= 0.5 / 0.25
+    assert not np.any(cls[first_vib:] == 1)
+
+
+def test_stop_after_the_latch_is_reported_too_late(reference):
+    cfg = EvaluationConfig()
+    assert cfg.amplitude_threshold == pytest.approx(0.0011)
+    res = _run(reference, Disturbance(kind="vibration", amplitude=0.0012, frequency=0.2))
+    s = res.summary
+    # either stopped before the latch, or the report says it came too late
+    assert res.outcome == "stopped"
+    stop = next(e for e in res.record.events if e["kind"] == "stop")
+    assert s["stop_too_late"] == ("too late" in stop["reason"])
+    assert s["stop_too_late"] == (s["latch_s"] is not None and s["latch_s"] <= s["stop_s"])
