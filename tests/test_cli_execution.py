@@ -46,6 +46,8 @@ def test_execute_json_reports_success_under_vibration(capsys, model_file):
             r"frequency must be in \(0, 5\] Hz",
         ),
         (["experiment", "vibration", "--amplitude-mm", "-1", "--out", "OUT"], "amplitude-mm"),
+        (["experiment", "vibration", "--trials", "0", "--out", "OUT"], r"--trials must be"),
+        (["experiment", "vibration", "--frequencies", "1,x", "--out", "OUT"], "comma-separated"),
     ],
 )
 def test_bad_cli_input_gives_one_line_and_exit_2(capsys, model_file, tmp_path, argv, match):
@@ -64,8 +66,10 @@ def test_experiment_vibration_writes_table_and_figures(capsys, model_file, tmp_p
         [
             "experiment",
             "vibration",
-            "--freqs",
+            "--frequencies",
             "1.0",
+            "--trials",
+            "2",
             "--model",
             model_file,
             "--out",
@@ -87,10 +91,15 @@ def test_experiment_vibration_writes_table_and_figures(capsys, model_file, tmp_p
             "peak_f",
             "success",
             "stopped",
+            "avg_abs_fy",
+            "avg_abs_fy_std",
+            "p95_abs_fy",
         }
+        assert r["trials"] == 2 and r["p95_abs_fy"] >= r["avg_abs_fy"] > 0
+    assert len(res["phases_rad"]) == 2 and set(res["spread"]) == {"admittance", "impedance"}
     with (tmp_path / "table1.csv").open() as fh:
         assert len(list(csv.DictReader(fh))) == 2
-    for name in ("figure6_forces.png", "figure7_trajectory.png"):
+    for name in ("figure6_forces.png", "figure7_trajectory.png", "figure_frequency_response.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
