@@ -12,22 +12,29 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
 from sim._admittance_kernel import contact_force
 from sim._swing_kernel import fold_deviation
 from sim.admittance import Admittance
-from sim.cell import CellState
+from sim.cell import Cell, CellState
 from sim.disturbance import Disturbance
 from sim.evaluation import Assessment, ForceStateEvaluator
-from sim.execution_config import ExecutionResult, Outcome
+from sim.execution_config import ExecutionConfig, ExecutionResult, Outcome
+from sim.reference import Reference
 from sim.run_record import RunRecord, RunRecorder
 from sim.run_summary import summarize
 
-if TYPE_CHECKING:
-    from sim.execution import Executor
+
+class RunParts(Protocol):
+    """What a run is made of (:class:`sim.execution.Executor` is one)."""
+
+    cell: Cell
+    config: ExecutionConfig
+    dt: float
+    ref: Reference
 
 
 class _Stop(Exception):
@@ -43,7 +50,7 @@ class RunSession:
     simulation thread at wall-clock pace; :meth:`Executor.run` calls it in a loop.
     """
 
-    def __init__(self, executor: Executor, disturbance: Disturbance) -> None:
+    def __init__(self, executor: RunParts, disturbance: Disturbance) -> None:
         self.ex = executor
         cfg, cell = executor.config, executor.cell
         self.cfg, self.cell, self.dist = cfg, cell, disturbance
