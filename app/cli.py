@@ -52,6 +52,14 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--rate", type=float, default=100.0, help="recording rate [Hz], 50 to 1000")
     p.add_argument("--out", required=True, help="output folder")
+    p.add_argument(
+        "--fixture-poses",
+        default=None,
+        help='jack poses "x_mm,y_mm,yaw_deg;..." (offsets, +-60 mm, +-30 deg), cycled',
+    )
+    p.add_argument("--random-poses", type=int, default=None, help="N seeded random jack poses")
+    p.add_argument("--random-range-mm", type=float, default=30.0, help="random x/y half-range")
+    p.add_argument("--random-range-deg", type=float, default=15.0, help="random yaw half-range")
     _add_json(p)
     p.set_defaults(handler="app.commands.demo")
 

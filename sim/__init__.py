@@ -22,6 +22,9 @@ from sim.execution import Executor as Executor
 from sim.execution import RunSession as RunSession
 from sim.feedback import ForceFeedback as ForceFeedback
 from sim.feedback import force_feedback as force_feedback
+from sim.fixture import FixturePose as FixturePose
+from sim.fixture import Frame as Frame
+from sim.fixture import random_fixture_poses as random_fixture_poses
 from sim.forcefield import DryRun as DryRun
 from sim.forcefield import ForceField as ForceField
 from sim.haptic import HandleNotHeld as HandleNotHeld
@@ -49,8 +52,10 @@ __all__ = [
     "ExecutionConfig",
     "ExecutionResult",
     "Executor",
+    "FixturePose",
     "ForceFeedback",
     "ForceField",
+    "Frame",
     "HandleNotHeld",
     "HapticConfig",
     "HapticMapping",
@@ -66,6 +71,7 @@ __all__ = [
     "SimError",
     "UnsafeReference",
     "force_feedback",
+    "random_fixture_poses",
     "straight_insertion",
     "synthesize",
     "synthesize_many",

@@ -1,24 +1,32 @@
-"""The headless RJ45 assembly cell: reset, step, targets, disturbances, snapshots.
+"""The headless RJ45 assembly cell: reset, step, targets, disturbances, the jack's pose.
 
 One :class:`Cell` owns one ``MjModel``/``MjData`` pair. Nothing else should
 call ``mj_step`` on its data. Each physics step (1 ms by default) runs the
 Cartesian impedance controller and the fixture's slide actuator first.
+
+The jack's pose (:class:`~sim.fixture.FixturePose`: x, y [m] and yaw [rad]
+offsets from the default pose) is part of the cell's state: set it with
+:meth:`Cell.set_fixture_pose`; :meth:`Cell.reset` keeps it. The robot's home
+pose does not move with the jack. Depth, latch and success are measured in
+the jack's frame; the slide (vibration, shift) acts along the jack's own y axis.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
 from sim._admittance_kernel import contact_force
+from sim.cell_state import CellConfig, CellState
 from sim.disturbance import Disturbance
 from sim.errors import InvalidParameter
+from sim.fixture import FixturePose, Frame, JackPlacement, aligned_rotation
 from sim.impedance import ImpedanceController, ImpedanceGains
 from sim.kinematics import R_DOWN, mat_to_quat, solve_ik
-from sim.scene import CellGeometry, build_model
+from sim.scene import build_model
+from sim.targets import check_orientation, check_vec3
 
 #: IK seed giving an elbow-up posture above the jack.
 _Q_SEED = np.array([0.1, 0.1, -0.1, -2.4, 0.0, 0.96, 2.34])
@@ -30,87 +38,6 @@ _IN_JACK_XY = 0.002
 _LATCH_RETURN = 0.6
 #: Success tolerance below full depth (the paper's 1 mm maximum acceptable error) [m].
 _DEPTH_TOL = 0.001
-
-
-@dataclass(frozen=True, kw_only=True)
-class CellConfig:
-    """Parameters of the cell.
-
-    Attributes:
-        geometry: plug, jack and fixture dimensions.
-        timestep: physics step and control period [s] (1 ms = 1 kHz control).
-        gains: impedance gains used at reset.
-        home_height: TCP height above the jack's mouth at reset [m].
-        ft_cutoff_hz: the wrist sensor's first-order low-pass cutoff [Hz] (a real
-            F/T sensor's anti-aliasing filter; it removes the contact solver's
-            millisecond chatter before anyone samples the force), None for raw.
-    """
-
-    geometry: CellGeometry = field(default_factory=CellGeometry)
-    timestep: float = 0.001
-    gains: ImpedanceGains = field(default_factory=ImpedanceGains)
-    home_height: float = 0.06
-    ft_cutoff_hz: float | None = 50.0
-
-    def __post_init__(self) -> None:
-        if not 1e-4 <= self.timestep <= 0.002:
-            raise InvalidParameter(f"timestep must be within [0.1, 2] ms, got {self.timestep}")
-        if not 0.0 <= self.home_height <= 0.3:
-            raise InvalidParameter(f"home_height must be within [0, 0.3] m, got {self.home_height}")
-        if self.ft_cutoff_hz is not None and not 1.0 <= self.ft_cutoff_hz <= 1000.0:
-            raise InvalidParameter(
-                f"ft_cutoff_hz must be within [1, 1000] Hz or None, got {self.ft_cutoff_hz}"
-            )
-
-
-@dataclass(frozen=True, kw_only=True)
-class CellState:
-    """Immutable snapshot of the cell (base frame, SI units).
-
-    Attributes:
-        time: simulation time [s].
-        q: (7,) arm joint positions [rad].
-        tcp_position: (3,) plug tip position [m].
-        tcp_quat: (4,) plug orientation, wxyz.
-        tcp_velocity: (6,) linear [m/s] and angular [rad/s] velocity.
-        target: (3,) commanded TCP position [m].
-        force: (3,) force the environment exerts on the plug, weight compensated [N].
-        torque: (3,) torque the environment exerts on the plug about the sensor site [N m].
-        fixture_offset: fixture position along Y relative to home [m].
-        depth: insertion depth (0 at the mouth, positive inside; 0 outside the jack) [m].
-        latch_angle: latch tab angle [rad] (rest angle outward, 0 pressed flush).
-        latch: the tab has snapped out behind the lip.
-        success: full depth (within 1 mm) with the latch engaged.
-    """
-
-    time: float
-    q: np.ndarray
-    tcp_position: np.ndarray
-    tcp_quat: np.ndarray
-    tcp_velocity: np.ndarray
-    target: np.ndarray
-    force: np.ndarray
-    torque: np.ndarray
-    fixture_offset: float
-    depth: float
-    latch_angle: float
-    latch: bool
-    success: bool
-
-    def as_dict(self) -> dict[str, object]:
-        out: dict[str, object] = {}
-        for k, v in self.__dict__.items():
-            out[k] = v.tolist() if isinstance(v, np.ndarray) else v
-        return out
-
-
-def _check_vec3(name: str, value: object) -> np.ndarray:
-    arr = np.asarray(value, dtype=np.float64)
-    if arr.shape != (3,):
-        raise InvalidParameter(f"{name} must be 3 numbers (x, y, z) [m], got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise InvalidParameter(f"{name} must be finite, got {arr.tolist()}")
-    return arr
 
 
 class Cell:
@@ -144,9 +71,14 @@ class Cell:
         self._ts_adr = m.sensor_adr[m.sensor("ft_torque").id]
         self._plug_weight = m.body_subtreemass[self._plug] * m.opt.gravity  # (3,) [N]
         self._fix_mass = float(m.body_subtreemass[m.body("fixture").id])
-        self.mouth_home = np.array([*g.jack_xy, g.mouth_height])
+        self._jack = JackPlacement(m, g)
+        #: The mouth's centre at the jack's pose, slide at 0 [m] (follows set_fixture_pose).
+        self.mouth_home = self._jack.frame.origin.copy()
+        #: The TCP's home position [m]: above the default pose's mouth (never moves).
         self.home_position = self.mouth_home + np.array([0.0, 0.0, self.config.home_height])
-        self.q_home = solve_ik(m, "tcp", self.home_position, R_DOWN, _Q_SEED)
+        seed = _Q_SEED.copy()
+        seed[6] -= g.plug_mount_yaw  # joint 7 turns back what the plug's mount turns
+        self.q_home = solve_ik(m, "tcp", self.home_position, R_DOWN, seed)
         self.controller = ImpedanceController(m, "tcp", self.q_home, self.config.gains)
         self._vtcp = np.zeros(6)
         fc = self.config.ft_cutoff_hz
@@ -155,15 +87,17 @@ class Cell:
         self._ft_raw = m.sensor_adr[m.sensor("ft_force").id]
         assert self._ts_adr == self._ft_raw + 3, "force and torque sensors must be adjacent"
         self._ft = np.zeros(6)  # filtered sensor reading, site frame
-        self.reset()
+        self._r_target = R_DOWN.copy()
+        self.set_fixture_pose(self.config.fixture_pose)
 
     # -- commands -----------------------------------------------------------
 
     def reset(self, seed: int | None = None) -> CellState:
-        """Back to the home pose above the jack, disturbance off, gains from the config.
+        """Back to the home pose, orientation R_DOWN, disturbance off, gains from the config.
 
-        ``seed`` perturbs nothing in the physics (the cell is deterministic); it
-        is accepted so that callers can seed their own randomness uniformly.
+        The jack's pose stays as it is (:meth:`set_fixture_pose`). ``seed`` perturbs
+        nothing in the physics (the cell is deterministic); it is accepted so that
+        callers can seed their own randomness uniformly.
         """
         del seed
         mujoco.mj_resetData(self.model, self.data)
@@ -171,7 +105,7 @@ class Cell:
         self.data.qpos[self._latch_q] = self.model.qpos_spring[self._latch_q]
         self.data.qpos[self._fix_q] = 0.0
         self._target = self.home_position.copy()
-        self._r_target = R_DOWN.copy()
+        self._r_target[:] = R_DOWN
         self._f_ff: np.ndarray | None = None
         self.controller.set_gains(self.config.gains)
         self._disturbance = Disturbance()
@@ -183,16 +117,60 @@ class Cell:
         self._ft[:] = self.data.sensordata[self._ft_raw : self._ft_raw + 6]
         return self.state()
 
-    def set_target(self, position: object) -> None:
-        """TCP target position (3,) [m], within :attr:`WORKSPACE`; orientation stays held."""
-        p = _check_vec3("target", position)
+    def set_fixture_pose(self, pose: FixturePose) -> CellState:
+        """Place the jack at ``pose`` (offsets from the default pose [m, m, rad], within
+        +-60 mm and +-30 deg: :class:`~sim.fixture.FixturePose` refuses others) and reset
+        the cell (the plug may have been in the old jack). Returns the state after reset."""
+        self._jack.place(pose)
+        self.mouth_home = self._jack.frame.origin.copy()
+        return self.reset()
+
+    @property
+    def fixture_pose(self) -> FixturePose:
+        """The jack's current pose (offsets from the default pose [m, m, rad])."""
+        return self._jack.pose
+
+    def jack_frame(self) -> Frame:
+        """The jack frame at its pose (slide at 0): rotation (3, 3) ``R_base_jack`` and
+        origin (3,) the mouth's centre [m], base frame."""
+        f = self._jack.frame
+        return Frame(rotation=f.rotation.copy(), origin=f.origin.copy())
+
+    @property
+    def jack_axis(self) -> np.ndarray:
+        """(3,) unit direction of the fixture's slide (the jack's y axis), base frame."""
+        return self._jack.axis.copy()
+
+    def aligned_orientation(self) -> np.ndarray:
+        """(4,) wxyz TCP orientation that enters the jack at its pose (plug down, latch
+        side towards the jack's +y); pass it to :meth:`set_target`."""
+        return mat_to_quat(aligned_rotation(self._jack.pose))
+
+    def set_target(self, position: object, orientation: object | None = None) -> None:
+        """TCP target position (3,) [m], within :attr:`WORKSPACE`, and optionally its
+        orientation: a unit quaternion (4,) wxyz or a rotation (3, 3), base frame, with
+        the plug axis within 60 deg of pointing down. Without one the orientation target
+        stays as it is (``R_DOWN`` after :meth:`reset`). Bad input changes nothing."""
+        p = check_vec3("target", position)
         lo, hi = self.WORKSPACE
         if np.any(p < lo) or np.any(p > hi):
             raise InvalidParameter(
                 f"target {p.round(4).tolist()} is outside the workspace "
                 f"{lo.tolist()}..{hi.tolist()} m"
             )
+        if orientation is not None:
+            self._r_target[:] = check_orientation(orientation)
         self._target[:] = p
+
+    @property
+    def target_orientation(self) -> np.ndarray:
+        """(4,) wxyz of the current orientation target."""
+        return mat_to_quat(self._r_target)
+
+    @property
+    def target_rotation(self) -> np.ndarray:
+        """(3, 3) copy of the current orientation target ``R_base_tcp``."""
+        return self._r_target.copy()
 
     def target_buffer(self) -> np.ndarray:
         """The live (3,) target array, for outer loops that write it in place each
@@ -208,7 +186,7 @@ class Cell:
 
     def set_force_feedforward(self, force: object | None) -> None:
         """Extra force (3,) [N] the TCP applies, or None (used by admittance execution)."""
-        self._f_ff = None if force is None else _check_vec3("force feedforward", force)
+        self._f_ff = None if force is None else check_vec3("force feedforward", force)
 
     def set_gains(self, gains: ImpedanceGains) -> None:
         """New impedance gains; invalid gains raise and leave the old ones in force."""
@@ -318,8 +296,8 @@ class Cell:
         return self._ft, self.data.site_xmat[self._ftsite], self._plug_weight
 
     def mouth_position(self) -> np.ndarray:
-        """Current position of the jack's mouth centre (moves with the fixture) [m]."""
-        return self.mouth_home + np.array([0.0, self.data.qpos[self._fix_q], 0.0])
+        """Current position of the jack's mouth centre (moves with the pose and the slide) [m]."""
+        return self._jack.mouth(float(self.data.qpos[self._fix_q]))
 
     def insertion(self) -> tuple[float, float, bool, bool]:
         """(depth [m], latch angle [rad], latch engaged, success)."""
@@ -334,15 +312,12 @@ class Cell:
         self, tip: np.ndarray, fixture: np.ndarray | float, angle: np.ndarray | float
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Depth [m], latch engaged and success for tip positions (..., 3) [m], fixture
-        offsets (...) [m] and latch angles (...) [rad]; vectorised (the recorder
-        converts whole chunks with it)."""
-        g, mouth = self.geometry, self.mouth_home
-        tip = np.asarray(tip, dtype=np.float64)
-        fix = np.asarray(fixture, dtype=np.float64)
-        in_xy = (np.abs(tip[..., 0] - mouth[0]) < _IN_JACK_XY) & (
-            np.abs(tip[..., 1] - (mouth[1] + fix)) < _IN_JACK_XY
-        )
-        depth = np.where(in_xy, np.maximum(0.0, mouth[2] - tip[..., 2]), 0.0)
+        slide offsets (...) [m] and latch angles (...) [rad], measured in the jack's
+        frame at its current pose; vectorised (the recorder converts whole chunks)."""
+        g = self.geometry
+        lx, ly, lz = self._jack.local(tip, fixture)
+        in_xy = (np.abs(lx) < _IN_JACK_XY) & (np.abs(ly) < _IN_JACK_XY)
+        depth = np.where(in_xy, np.maximum(0.0, -lz), 0.0)
         rest = float(self.model.qpos_spring[self._latch_q])
         latch = (depth >= g.latch_depth) & (np.asarray(angle) >= _LATCH_RETURN * rest)
         success = latch & (depth >= g.depth - _DEPTH_TOL)

@@ -3,6 +3,15 @@
 `learning/` consumes these values directly (they carry ``t``, ``position`` and
 ``force``), the store keeps them as ``.npy`` blobs, and ``demo synth`` writes
 them as ``.npz`` files with :meth:`Demonstration.save`.
+
+Every demonstration knows its frames: the jack's pose it was taught at
+(``fixture_pose``, default the default pose, so that files from before it
+existed read as taught there) and its start pose (the TCP's position and
+orientation at the first sample unless given); :meth:`Demonstration.frames`
+gives both as rotation + origin for the task-parameterised model. They travel
+in :meth:`Demonstration.metadata` (``fixture_pose``: ``{"x", "y", "yaw"}`` [m,
+m, rad], ``start_position``: 3 numbers [m], ``start_orientation``: 4 numbers
+wxyz) and :meth:`Demonstration.from_arrays` reads them back.
 """
 
 from __future__ import annotations
@@ -13,9 +22,12 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+import mujoco
 import numpy as np
 
-from sim.errors import InvalidDemonstration
+from sim.errors import InvalidDemonstration, InvalidParameter
+from sim.fixture import FixturePose, Frame, jack_frame
+from sim.scene import CellGeometry
 
 #: Array fields, in file order, with their per-sample shape.
 ARRAY_FIELDS: dict[str, tuple[int, ...]] = {
@@ -53,6 +65,10 @@ class Demonstration:
         source: who made it ("scripted", "gizmo", "rest", "import").
         seed: the scripted demonstrator's seed, or None.
         meta: free-form extra metadata (JSON-serialisable).
+        fixture_pose: the jack's pose it was taught at (offsets from the default pose
+            [m, m, rad]); a mapping ``{"x", "y", "yaw"}`` or 3 numbers are accepted.
+        start_position: (3,) TCP position at the start, base frame [m]; None: ``position[0]``.
+        start_orientation: (4,) TCP orientation at the start, wxyz; None: ``orientation[0]``.
     """
 
     t: np.ndarray
@@ -71,6 +87,9 @@ class Demonstration:
     source: str = "scripted"
     seed: int | None = None
     meta: dict[str, Any] = field(default_factory=dict)
+    fixture_pose: FixturePose = field(default_factory=FixturePose)
+    start_position: np.ndarray | None = None
+    start_orientation: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = None
@@ -98,6 +117,51 @@ class Demonstration:
             raise InvalidDemonstration("t must be strictly increasing")
         if not (self.rate > 0 and np.isfinite(self.rate)):
             raise InvalidDemonstration(f"rate must be a positive number of Hz, got {self.rate}")
+        self._check_frames()
+
+    def _check_frames(self) -> None:
+        try:
+            object.__setattr__(self, "fixture_pose", FixturePose.coerce(self.fixture_pose))
+        except InvalidParameter as exc:
+            raise InvalidDemonstration(f"fixture_pose: {exc}") from None
+        for name, first, size in (
+            ("start_position", self.position[0], 3),
+            ("start_orientation", self.orientation[0], 4),
+        ):
+            value = getattr(self, name)
+            try:
+                arr = np.array(first if value is None else value, dtype=np.float64)
+            except (TypeError, ValueError):
+                arr = np.empty(0)
+            if arr.shape != (size,) or not np.all(np.isfinite(arr)):
+                raise InvalidDemonstration(
+                    f"{name} must be {size} finite numbers, got {value!r:.80}"
+                )
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+        norm = float(np.linalg.norm(self.start_orientation))
+        if abs(norm - 1.0) > 1e-3:
+            raise InvalidDemonstration(
+                f"start_orientation must be a unit quaternion (w, x, y, z), got norm {norm:.6g}"
+            )
+
+    # -- frames -------------------------------------------------------------
+
+    def jack_frame(self, geometry: CellGeometry | None = None) -> Frame:
+        """The jack frame it was taught in (``R_base_jack`` (3, 3), mouth centre (3,) [m])
+        for the cell ``geometry`` (default: the default cell's)."""
+        return jack_frame(self.fixture_pose, geometry)
+
+    def start_frame(self) -> Frame:
+        """The TCP's pose at the start: rotation (3, 3) ``R_base_tcp`` and position (3,) [m]."""
+        rot = np.empty(9)
+        q = np.asarray(self.start_orientation, dtype=np.float64)
+        mujoco.mju_quat2Mat(rot, q / np.linalg.norm(q))
+        return Frame(rotation=rot.reshape(3, 3), origin=np.array(self.start_position))
+
+    def frames(self, geometry: CellGeometry | None = None) -> dict[str, Frame]:
+        """``{"start": start_frame(), "jack": jack_frame(geometry)}``."""
+        return {"start": self.start_frame(), "jack": self.jack_frame(geometry)}
 
     @property
     def samples(self) -> int:
@@ -126,6 +190,9 @@ class Demonstration:
             "duration_s": self.duration,
             "peak_force_n": self.peak_force,
             "meta": self.meta,
+            "fixture_pose": self.fixture_pose.as_dict(),
+            "start_position": np.asarray(self.start_position).tolist(),
+            "start_orientation": np.asarray(self.start_orientation).tolist(),
         }
 
     def arrays(self) -> dict[str, np.ndarray]:

@@ -8,7 +8,8 @@ The field around a reference has two parts (base frame, SI units):
   stiff where the demonstrations agreed (small covariance), soft where they
   did not;
 - **repulsion** from the fixture's surfaces (the jack's walls, lip, chamfer,
-  floor and top plate, read from the MuJoCo model as oriented boxes): with
+  floor and top plate, read from the MuJoCo model as oriented boxes where the
+  cell's jack stands now, at its pose with the slide at 0): with
   ``d`` the signed distance of the plug's surface to the nearest solid,
   ``F_rep = k_rep * (d0 - d) * n`` for ``d < d0`` along the outward normal.
 
@@ -18,6 +19,8 @@ repulsion balance (one linearised step from the reference sample), giving
 the clearance and the predicted contact force along the path. A reference
 whose plug would penetrate a surface by more than ``penetration_tol`` or
 whose predicted force exceeds ``force_limit`` is unsafe, with the reason.
+The plug is taken aligned with the jack (turned by the jack's yaw), as the
+controller holds it when it enters.
 """
 
 from __future__ import annotations
@@ -91,8 +94,8 @@ class DryRun:
 
 def _plug_points(cell: Cell) -> np.ndarray:
     """(p, 3) sample points on the plug body's surface relative to the TCP (tip) [m],
-    in the TCP frame of the insertion pose (plug axis down). The latch tab is left
-    out: it is meant to be pressed in."""
+    base axes, for the insertion pose aligned with the jack (plug axis down, turned by
+    the jack's yaw). The latch tab is left out: it is meant to be pressed in."""
     g = cell.geometry
     hx, hy = g.plug_width / 2, g.plug_height / 2
     xs = np.linspace(-hx, hx, 5)
@@ -102,11 +105,12 @@ def _plug_points(cell: Cell) -> np.ndarray:
     rim = np.array([(x, y) for x in xs for y in ys if abs(x) == hx or abs(y) == hy])
     heights = np.linspace(0.0, g.depth + 0.003, 10)[1:]
     sides = np.concatenate([np.column_stack([rim, np.full(len(rim), h)]) for h in heights])
-    return np.concatenate([bottom, sides])  # +z up from the tip (plug points down)
+    pts = np.concatenate([bottom, sides])  # +z up from the tip (plug points down)
+    return pts @ cell.jack_frame().rotation.T
 
 
 class ForceField:
-    """The field of one reference in one cell (the fixture at its home position)."""
+    """The field of one reference in one cell (the jack at its current pose, slide at 0)."""
 
     def __init__(self, cell: Cell, reference: Reference, config: FieldConfig | None = None):
         self.config = config or FieldConfig()
@@ -127,6 +131,7 @@ class ForceField:
         self._r = d.geom_xmat[ids].reshape(-1, 3, 3).copy()  # (b, 3, 3) R_base_box
         self._h = m.geom_size[ids].copy()  # (b, 3) half sizes
         self._pts = _plug_points(cell)
+        self._jack_x = cell.jack_frame().rotation[:, 0]  # (3,) the jack's x axis
         cfg = self.config
         tr = np.trace(reference.position_cov, axis1=1, axis2=2) / 3.0
         self._k = cfg.k_max * cfg.sigma0**2 / (cfg.sigma0**2 + np.maximum(tr, 0.0))
@@ -190,13 +195,15 @@ class ForceField:
         return att + self._plug_clearance(points)[2]
 
     def grid(self, n: int = 9, half: float = 0.02) -> tuple[np.ndarray, np.ndarray]:
-        """Field on an ``n`` x ``n`` vertical slice (the XZ plane through the jack's
-        axis) around the reference's end: points (n*n, 3) [m] and forces (n*n, 3) [N]."""
+        """Field on an ``n`` x ``n`` vertical slice (the jack's xz plane through the
+        reference's end) around the reference's end: points (n*n, 3) [m] and forces
+        (n*n, 3) [N]."""
         end = self.ref.position[-1]
-        xs = np.linspace(end[0] - half, end[0] + half, n)
+        us = np.linspace(-half, half, n)
         zs = np.linspace(end[2] - 0.005, end[2] + 2 * half, n)
-        gx, gz = np.meshgrid(xs, zs)
-        pts = np.stack([gx.ravel(), np.full(gx.size, end[1]), gz.ravel()], axis=1)
+        gu, gz = np.meshgrid(us, zs)
+        pts = end + gu.ravel()[:, None] * self._jack_x
+        pts[:, 2] = gz.ravel()
         return pts, self.field(pts)
 
     def dry_run(self) -> DryRun:

@@ -13,10 +13,20 @@ Releasing and grabbing again re-anchors, so the handle can be brought back
 without moving the robot. The robot follows the target through the compliant
 impedance controller; when it is blocked the target leads and the force grows.
 
+Orientation, optional: a handle that reports its orientation (a unit
+quaternion wxyz or a rotation matrix) turns the TCP target with it, unscaled
+and clutched like the position:
+
+.. math::
+
+    R_{target} = R_h \\, R_{h,hold}^T \\, R_{target,hold}
+
+(``R_h`` the handle's rotation; it is the identity at a grab without one).
+A move without an orientation leaves the orientation target as it is.
+
 Frames and units: handle and target positions are (3,) in the base frame [m]
 (the handle's own frame is only ever used through differences, so any fixed
-origin works). The TCP orientation is held by the cell; there is no rotation
-mapping because :class:`~sim.cell.Cell` takes position targets only.
+origin works); rotations are ``R_base_*`` (3, 3).
 
 A move while the handle is released raises :class:`HandleNotHeld` and never
 moves the robot.
@@ -31,6 +41,7 @@ import numpy as np
 
 from sim.cell import Cell
 from sim.errors import InvalidParameter, SimError
+from sim.targets import as_rotation
 
 #: Allowed haptic scales (target metres per handle metre).
 SCALE_RANGE = (0.05, 5.0)
@@ -106,6 +117,9 @@ class HapticMapping:
         self._handle: np.ndarray | None = None
         self._handle_hold = np.zeros(3)
         self._target_hold = np.zeros(3)
+        self._r_handle = np.eye(3)  # last handle rotation seen
+        self._r_handle_hold = np.eye(3)
+        self._r_target_hold = np.eye(3)
         self.clipped = False  #: the last move's target was clipped to the workspace
 
     # -- properties -------------------------------------------------------
@@ -132,15 +146,21 @@ class HapticMapping:
 
     # -- commands ---------------------------------------------------------
 
-    def grab(self, handle: object) -> None:
-        """Hold the handle at ``handle`` (3,) [m]: anchor it to the current TCP target.
+    def grab(self, handle: object, orientation: object | None = None) -> None:
+        """Hold the handle at ``handle`` (3,) [m], turned by ``orientation`` (a unit
+        quaternion wxyz or (3, 3) rotation; None: the identity): anchor it to the
+        current TCP target (position and orientation).
 
         Grabbing while already held re-anchors (harmless, no jump).
         """
         h = _check_handle(handle)
+        r = np.eye(3) if orientation is None else as_rotation(orientation, "handle orientation")
         self._handle = h
         self._handle_hold = h.copy()
         self._target_hold = self.cell.target
+        self._r_handle = r
+        self._r_handle_hold = r.copy()
+        self._r_target_hold = self.cell.target_rotation
         self._held = True
         self.clipped = False
 
@@ -157,15 +177,19 @@ class HapticMapping:
         if self._held and self._handle is not None:
             self._handle_hold = self._handle.copy()
             self._target_hold = self.cell.target
+            self._r_handle_hold = self._r_handle.copy()
+            self._r_target_hold = self.cell.target_rotation
         self._scale = s
 
-    def move(self, handle: object) -> np.ndarray:
-        """The handle is at ``handle`` (3,) [m]: set and return the TCP target (3,) [m].
+    def move(self, handle: object, orientation: object | None = None) -> np.ndarray:
+        """The handle is at ``handle`` (3,) [m] (turned by ``orientation``, a unit
+        quaternion wxyz or (3, 3) rotation, if given): set and return the TCP target (3,) [m].
 
         Raises:
             HandleNotHeld: the handle is released (call :meth:`grab` first); nothing moves.
-            InvalidParameter: the position is not 3 finite numbers, or (policy
-                "refuse") the target would leave the workspace; the target is unchanged.
+            InvalidParameter: the position is not 3 finite numbers, the orientation is
+                not a rotation or would tilt the plug too far, or (policy "refuse") the
+                target would leave the workspace; the target is unchanged.
         """
         if not self._held:
             raise HandleNotHeld(
@@ -173,6 +197,10 @@ class HapticMapping:
                 "does not move the robot"
             )
         h = _check_handle(handle)
+        r_handle, r_target = None, None
+        if orientation is not None:
+            r_handle = as_rotation(orientation, "handle orientation")
+            r_target = r_handle @ self._r_handle_hold.T @ self._r_target_hold
         target = self._target_hold + self._scale * (h - self._handle_hold)
         outside = bool(np.any(target < self._lo) or np.any(target > self._hi))
         if outside and self.config.workspace == "refuse":
@@ -182,7 +210,9 @@ class HapticMapping:
             )
         if outside:
             target = np.minimum(np.maximum(target, self._lo), self._hi)
+        self.cell.set_target(target, r_target)
         self.clipped = outside
-        self.cell.set_target(target)
         self._handle = h
+        if r_handle is not None:
+            self._r_handle = r_handle
         return target

@@ -14,7 +14,9 @@ preallocated row with a compiled kernel; turning them into the
 :class:`~sim.demonstration.Demonstration` fields (compensated base-frame
 wrench, quaternion, depth, latch) is vectorised and done per chunk, with the
 same code as the cell: :meth:`Cell.wrench_of` and :meth:`Cell.insertion_of` (the
-tests check the recorded last sample against :meth:`Cell.state`).
+tests check the recorded last sample against :meth:`Cell.state`). The
+demonstration carries the jack's pose at :meth:`Recorder.start` and the TCP's
+pose at the first sample (its frames).
 
 Streaming: ``on_chunk(arrays)`` receives every ``chunk_seconds`` the newly
 recorded samples as a dict of the :data:`~sim.demonstration.ARRAY_FIELDS`
@@ -213,6 +215,7 @@ class Recorder:
         self._next_k = self._last_k = 0
         self._chunk_n = max(1, round(self.config.chunk_seconds * r))
         self._meta = {"source": source, "seed": seed, "meta": dict(meta or {})}
+        self._pose = self.cell.fixture_pose  # the jack's pose it is taught at
         self._quat_prev: np.ndarray | None = None
         self._recording = True
         self._sample(0)
@@ -357,4 +360,7 @@ class Recorder:
             source=self._meta["source"],
             seed=self._meta["seed"],
             meta=meta,
+            fixture_pose=self._pose,
+            start_position=self._out["position"][0].copy(),
+            start_orientation=self._out["orientation"][0].copy(),
         )

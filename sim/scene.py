@@ -39,7 +39,11 @@ class CellGeometry:
     The plug's cross-section is ``plug_width`` along X by ``plug_height``
     along Y; the latch tab sits on its +Y face. The jack's opening adds
     ``clearance`` per side; ``depth`` is the insertion depth from the mouth
-    to the floor.
+    to the floor. ``plug_mount_yaw`` [rad] turns the plug's adapter on the
+    flange about the flange axis: at 0 the Panda holds the plug pointing down
+    with joint 7 at about 2.34 rad, 0.56 rad below its 2.90 rad limit, so a
+    jack yawed towards -30 deg at the far (-x, +y) corner of its range asks
+    joint 7 for more than it has; pi centres joint 7 (about -0.80 rad).
     """
 
     plug_width: float = 0.0117
@@ -66,6 +70,7 @@ class CellGeometry:
     mouth_height: float = 0.10
     fixture_mass: float = 2.0
     fixture_travel: float = 0.02
+    plug_mount_yaw: float = 0.0
 
     @property
     def latch_depth(self) -> float:
@@ -154,7 +159,9 @@ def _add_plug(link7: mujoco.MjsBody, g: CellGeometry) -> None:
     ``+plug_length + adapter`` along that axis.
     """
     adapter = 0.070  # flange-to-plug-top distance (hand + adapter)
-    sensor = link7.add_body(name="plug", pos=[0, 0, 0.107 + adapter], quat=[1, 0, 0, 0])
+    a = g.plug_mount_yaw
+    quat = [math.cos(a / 2), 0.0, 0.0, math.sin(a / 2)]  # about the flange axis
+    sensor = link7.add_body(name="plug", pos=[0, 0, 0.107 + adapter], quat=quat)
     sensor.add_site(name="ft_site", size=[0.004, 0, 0])
     # The sensor-adapter cylinder (visual) and the plug's cable boot (visual).
     vis = sensor.add_geom(

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.cell import Cell
+from sim.fixture import aligned_rotation
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -45,12 +46,14 @@ def straight_insertion(
     settle_steps: int = 1500,
     hold_steps: int = 500,
 ) -> InsertionTrace:
-    """Move above the mouth with a lateral ``offset`` [m], then descend at ``speed`` [m/s]
-    to ``overshoot`` below the floor and hold. The cell is reset first."""
+    """Move above the mouth with a lateral ``offset`` [m] (in the jack's frame), turned to
+    the jack's yaw, then descend at ``speed`` [m/s] to ``overshoot`` below the floor and
+    hold. The cell is reset first (the jack keeps its pose)."""
     cell.reset()
     mouth = cell.mouth_position()
-    dx, dy = offset
-    cell.set_target(mouth + [dx, dy, start_height])
+    rot = cell.jack_frame().rotation
+    dx, dy = (rot @ [offset[0], offset[1], 0.0])[:2]
+    cell.set_target(mouth + [dx, dy, start_height], aligned_rotation(cell.fixture_pose))
     cell.advance(settle_steps)
     z1 = -cell.geometry.depth - overshoot
     n = round((start_height - z1) / speed / cell.config.timestep)

@@ -6,19 +6,27 @@ and ``index.json`` (the files with their metadata) into ``--out``. Prints a
 human summary with progress on stderr, or with ``--json`` one JSON object:
 ``{"out", "count", "seed", "rate", "all_success", "wall_s", "demonstrations":
 [{"file", "seed", "duration_s", "samples", "success", "complete",
-"peak_force_n"}, ...]}``.
+"peak_force_n", "fixture_pose": {"x_mm", "y_mm", "yaw_deg"}}, ...]}``.
+
+Jack poses (offsets from the default pose, x and y within +-60 mm, yaw within
++-30 deg), cycled over the demonstrations: ``--fixture-poses
+"x_mm,y_mm,yaw_deg;..."``, or ``--random-poses N`` (N poses drawn with
+``--seed`` within +-``--random-range-mm`` (30) and +-``--random-range-deg``
+(15)). Without either, every demonstration is at the default pose.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
 
 from sim import Cell, InvalidParameter
 from sim.demonstrator import synthesize
+from sim.fixture import FixturePose, random_fixture_poses
 from sim.recorder import check_rate
 
 #: Allowed number of demonstrations per call.
@@ -38,14 +46,60 @@ def _check(args: argparse.Namespace) -> tuple[int, int, float, Path]:
     return int(args.count), int(args.seed), rate, out
 
 
+def parse_fixture_poses(text: str) -> list[FixturePose]:
+    """``"x_mm,y_mm,yaw_deg;..."`` as poses (offsets from the default pose), each in range."""
+    poses = []
+    for i, item in enumerate(part for part in text.split(";") if part.strip()):
+        fields = item.split(",")
+        try:
+            values = [float(f) for f in fields]
+        except ValueError:
+            values = []
+        if len(values) != 3 or not all(math.isfinite(v) for v in values):
+            raise InvalidParameter(
+                f"--fixture-poses entry {i + 1} ({item.strip()!r}) must be three numbers "
+                '"x_mm,y_mm,yaw_deg"; entries are separated by ";"'
+            )
+        try:
+            poses.append(FixturePose.from_mm_deg(*values))
+        except InvalidParameter as exc:
+            raise InvalidParameter(f"--fixture-poses entry {i + 1}: {exc}") from None
+    if not poses:
+        raise InvalidParameter('--fixture-poses needs at least one "x_mm,y_mm,yaw_deg"')
+    return poses
+
+
+def _poses(args: argparse.Namespace) -> list[FixturePose] | None:
+    """The jack poses to cycle over, or None for the default pose."""
+    given = getattr(args, "fixture_poses", None)
+    n_random = getattr(args, "random_poses", None)
+    if given is not None and n_random is not None:
+        raise InvalidParameter("give either --fixture-poses or --random-poses, not both")
+    if given is not None:
+        return parse_fixture_poses(given)
+    if n_random is not None:
+        try:
+            return random_fixture_poses(
+                n_random,
+                args.seed,
+                xy=float(getattr(args, "random_range_mm", 30.0)) / 1e3,
+                yaw=math.radians(float(getattr(args, "random_range_deg", 15.0))),
+            )
+        except InvalidParameter as exc:
+            raise InvalidParameter(f"--random-poses: {exc}") from None
+    return None
+
+
 def main(args: argparse.Namespace) -> int:
     count, seed, rate, out = _check(args)
+    poses = _poses(args)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     cell = Cell()
     rows, index = [], []
     for i in range(count):
-        demo = synthesize(cell, seed + i, rate)
+        pose = None if poses is None else poses[i % len(poses)]
+        demo = synthesize(cell, seed + i, rate, fixture_pose=pose)
         name = f"demo_{i:03d}.npz"
         demo.save(out / name)
         index.append({"file": name, **demo.metadata()})
@@ -58,11 +112,14 @@ def main(args: argparse.Namespace) -> int:
                 "success": demo.success,
                 "complete": demo.complete,
                 "peak_force_n": round(demo.peak_force, 3),
+                "fixture_pose": {k: round(v, 6) for k, v in demo.fixture_pose.as_mm_deg().items()},
             }
         )
         if not args.json:
+            fp = demo.fixture_pose
             print(
-                f"[{i + 1}/{count}] {name}: seed {seed + i}, {demo.duration:.2f} s, "
+                f"[{i + 1}/{count}] {name}: seed {seed + i}, jack at ({fp.x_mm:g} mm, "
+                f"{fp.y_mm:g} mm, {fp.yaw_deg:g} deg), {demo.duration:.2f} s, "
                 f"{'success' if demo.success else 'FAILED'}",
                 file=sys.stderr,
                 flush=True,
