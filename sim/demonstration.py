@@ -67,8 +67,10 @@ class Demonstration:
         meta: free-form extra metadata (JSON-serialisable).
         fixture_pose: the jack's pose it was taught at (offsets from the default pose
             [m, m, rad]); a mapping ``{"x", "y", "yaw"}`` or 3 numbers are accepted.
-        start_position: (3,) TCP position at the start, base frame [m]; None: ``position[0]``.
-        start_orientation: (4,) TCP orientation at the start, wxyz; None: ``orientation[0]``.
+        start_position: (3,) TCP position at the start, base frame [m]; not given (empty
+            or None): ``position[0]``.
+        start_orientation: (4,) TCP orientation at the start, wxyz; not given (empty or
+            None): ``orientation[0]``.
     """
 
     t: np.ndarray
@@ -88,8 +90,8 @@ class Demonstration:
     seed: int | None = None
     meta: dict[str, Any] = field(default_factory=dict)
     fixture_pose: FixturePose = field(default_factory=FixturePose)
-    start_position: np.ndarray | None = None
-    start_orientation: np.ndarray | None = None
+    start_position: np.ndarray = field(default_factory=lambda: np.empty(0))
+    start_orientation: np.ndarray = field(default_factory=lambda: np.empty(0))
 
     def __post_init__(self) -> None:
         n = None
@@ -129,8 +131,9 @@ class Demonstration:
             ("start_orientation", self.orientation[0], 4),
         ):
             value = getattr(self, name)
+            missing = value is None or (isinstance(value, np.ndarray) and value.size == 0)
             try:
-                arr = np.array(first if value is None else value, dtype=np.float64)
+                arr = np.array(first if missing else value, dtype=np.float64)
             except (TypeError, ValueError):
                 arr = np.empty(0)
             if arr.shape != (size,) or not np.all(np.isfinite(arr)):
@@ -139,11 +142,6 @@ class Demonstration:
                 )
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
-        norm = float(np.linalg.norm(self.start_orientation))
-        if abs(norm - 1.0) > 1e-3:
-            raise InvalidDemonstration(
-                f"start_orientation must be a unit quaternion (w, x, y, z), got norm {norm:.6g}"
-            )
 
     # -- frames -------------------------------------------------------------
 
@@ -156,7 +154,10 @@ class Demonstration:
         """The TCP's pose at the start: rotation (3, 3) ``R_base_tcp`` and position (3,) [m]."""
         rot = np.empty(9)
         q = np.asarray(self.start_orientation, dtype=np.float64)
-        mujoco.mju_quat2Mat(rot, q / np.linalg.norm(q))
+        norm = float(np.linalg.norm(q))
+        if norm < 1e-9:
+            raise InvalidDemonstration("start_orientation is a zero quaternion: no start frame")
+        mujoco.mju_quat2Mat(rot, q / norm)
         return Frame(rotation=rot.reshape(3, 3), origin=np.array(self.start_position))
 
     def frames(self, geometry: CellGeometry | None = None) -> dict[str, Frame]:

@@ -7,7 +7,9 @@ import pytest
 
 from sim import Cell, InvalidParameter
 from sim.feedback import FeedbackThresholds, force_feedback, force_level, force_levels
+from sim.fixture import yaw_matrix
 from sim.haptic import SCALE_RANGE, HandleNotHeld, HapticConfig, HapticMapping
+from sim.kinematics import R_DOWN
 
 
 @pytest.fixture(scope="module")
@@ -161,3 +163,27 @@ def test_feedback_levels_and_spring_stretch(cell: Cell) -> None:
     for bad in ({"caution": 5.0, "limit": 5.0}, {"caution": -1.0}, {"limit": float("nan")}):
         with pytest.raises(InvalidParameter, match="caution < limit"):
             FeedbackThresholds(**bad)
+
+
+def test_handle_orientation_turns_the_target_unscaled_and_clutched(cell: Cell) -> None:
+    cell.reset()
+    haptic = HapticMapping(cell, HapticConfig(scale=0.2))
+    haptic.grab([0.0, 0.0, 0.0], yaw_matrix(0.3))  # the handle starts turned: only deltas count
+    haptic.move([0.0, 0.0, 0.0], yaw_matrix(0.3 + np.radians(20.0)))
+    np.testing.assert_allclose(cell.target_rotation, yaw_matrix(np.radians(20.0)) @ R_DOWN)
+    haptic.move([0.01, 0.0, 0.0])  # no orientation: the orientation target stays
+    np.testing.assert_allclose(cell.target_rotation, yaw_matrix(np.radians(20.0)) @ R_DOWN)
+    haptic.release()
+    haptic.grab([0.0, 0.0, 0.0])  # re-grab with the hand turned back (identity)
+    q = np.array([np.cos(np.radians(5.0)), 0.0, 0.0, np.sin(np.radians(5.0))])  # 10 deg, wxyz
+    haptic.move([0.0, 0.0, 0.0], q)
+    np.testing.assert_allclose(
+        cell.target_rotation, yaw_matrix(np.radians(30.0)) @ R_DOWN, atol=1e-12
+    )
+    before = cell.target_rotation
+    with pytest.raises(InvalidParameter, match="handle orientation"):
+        haptic.move([0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(cell.target_rotation, before)
+    s = cell.step(2000)  # the TCP follows the turned target
+    r = cell.data.site_xmat[cell.tcp_site].reshape(3, 3)
+    assert np.abs(r - before).max() < 0.01 and np.all(np.isfinite(s.q))
