@@ -37,7 +37,7 @@ ARRAY_FIELDS: dict[str, tuple[int, ...]] = {
     "force": (3,),  # force the environment exerts on the plug, base frame [N]
     "torque": (3,),  # torque the environment exerts on the plug, base frame [N m]
     "handle": (3,),  # haptic-mapped TCP target (what the operator commanded) [m]
-    "fixture": (),  # fixture (jack) offset along base Y [m]
+    "fixture": (),  # fixture slide offset along the jack's y axis (base Y at yaw 0) [m]
     "depth": (),  # insertion depth of the plug in the jack [m]
     "latch": (),  # 1.0 when the latch tab has snapped behind the lip, else 0.0
 }
@@ -54,7 +54,7 @@ class Demonstration:
         force: (n, 3) compensated wrist force on the plug, base frame [N].
         torque: (n, 3) compensated wrist torque, base frame [N m].
         handle: (n, 3) TCP target produced by the haptic mapping [m].
-        fixture: (n,) fixture offset along Y [m].
+        fixture: (n,) fixture slide offset along the jack's y axis [m].
         depth: (n,) insertion depth [m] (0 at the jack's mouth, positive inside).
         latch: (n,) latch engaged flag (0.0 / 1.0).
         rate: recording rate [Hz].

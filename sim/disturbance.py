@@ -1,4 +1,4 @@
-"""Fixture disturbances along base Y: none, sinusoidal vibration, or a step shift."""
+"""Fixture disturbances along the jack's y axis (base Y at yaw 0): none, vibration, or a shift."""
 
 from __future__ import annotations
 
@@ -69,7 +69,7 @@ class Disturbance:
                 )
 
     def offset(self, t: float) -> tuple[float, float, float]:
-        """Fixture position, velocity and acceleration along Y at time ``t`` [m, m/s, m/s^2]."""
+        """Slide position, velocity, acceleration along the jack's y at ``t`` [m, m/s, m/s^2]."""
         if self.kind == "none" or t < self.onset:
             return 0.0, 0.0, 0.0
         if self.kind == "shift":

@@ -10,6 +10,12 @@ held rigidly at the flange, behind a wrist force/torque site.
 Frames: the base frame is the world frame, the robot base at the origin, the
 table top at z = 0. The jack's mouth faces +z; the plug points down (-z).
 Units SI (m, kg, s, N).
+
+The model is built with the fixture at its default pose; the jack's pose is
+set at run time (:class:`sim.fixture.JackPlacement` writes the ``fixture``
+body's ``body_pos`` / ``body_quat`` and the ``fixture_home`` site): every
+jack geom, the ``jack_mouth`` site and the slide joint's axis are in the
+fixture body's frame, so they all move and turn with it.
 """
 
 from __future__ import annotations
