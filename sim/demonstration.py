@@ -3,6 +3,15 @@
 `learning/` consumes these values directly (they carry ``t``, ``position`` and
 ``force``), the store keeps them as ``.npy`` blobs, and ``demo synth`` writes
 them as ``.npz`` files with :meth:`Demonstration.save`.
+
+Every demonstration knows its frames: the jack's pose it was taught at
+(``fixture_pose``, default the default pose, so that files from before it
+existed read as taught there) and its start pose (the TCP's position and
+orientation at the first sample unless given); :meth:`Demonstration.frames`
+gives both as rotation + origin for the task-parameterised model. They travel
+in :meth:`Demonstration.metadata` (``fixture_pose``: ``{"x", "y", "yaw"}`` [m,
+m, rad], ``start_position``: 3 numbers [m], ``start_orientation``: 4 numbers
+wxyz) and :meth:`Demonstration.from_arrays` reads them back.
 """
 
 from __future__ import annotations
@@ -13,9 +22,12 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+import mujoco
 import numpy as np
 
-from sim.errors import InvalidDemonstration
+from sim.errors import InvalidDemonstration, InvalidParameter
+from sim.fixture import FixturePose, Frame, jack_frame
+from sim.scene import CellGeometry
 
 #: Array fields, in file order, with their per-sample shape.
 ARRAY_FIELDS: dict[str, tuple[int, ...]] = {
@@ -25,7 +37,7 @@ ARRAY_FIELDS: dict[str, tuple[int, ...]] = {
     "force": (3,),  # force the environment exerts on the plug, base frame [N]
     "torque": (3,),  # torque the environment exerts on the plug, base frame [N m]
     "handle": (3,),  # haptic-mapped TCP target (what the operator commanded) [m]
-    "fixture": (),  # fixture (jack) offset along base Y [m]
+    "fixture": (),  # fixture slide offset along the jack's y axis (base Y at yaw 0) [m]
     "depth": (),  # insertion depth of the plug in the jack [m]
     "latch": (),  # 1.0 when the latch tab has snapped behind the lip, else 0.0
 }
@@ -42,7 +54,7 @@ class Demonstration:
         force: (n, 3) compensated wrist force on the plug, base frame [N].
         torque: (n, 3) compensated wrist torque, base frame [N m].
         handle: (n, 3) TCP target produced by the haptic mapping [m].
-        fixture: (n,) fixture offset along Y [m].
+        fixture: (n,) fixture slide offset along the jack's y axis [m].
         depth: (n,) insertion depth [m] (0 at the jack's mouth, positive inside).
         latch: (n,) latch engaged flag (0.0 / 1.0).
         rate: recording rate [Hz].
@@ -53,6 +65,12 @@ class Demonstration:
         source: who made it ("scripted", "gizmo", "rest", "import").
         seed: the scripted demonstrator's seed, or None.
         meta: free-form extra metadata (JSON-serialisable).
+        fixture_pose: the jack's pose it was taught at (offsets from the default pose
+            [m, m, rad]); a mapping ``{"x", "y", "yaw"}`` or 3 numbers are accepted.
+        start_position: (3,) TCP position at the start, base frame [m]; not given (empty
+            or None): ``position[0]``.
+        start_orientation: (4,) TCP orientation at the start, wxyz; not given (empty or
+            None): ``orientation[0]``.
     """
 
     t: np.ndarray
@@ -71,6 +89,9 @@ class Demonstration:
     source: str = "scripted"
     seed: int | None = None
     meta: dict[str, Any] = field(default_factory=dict)
+    fixture_pose: FixturePose = field(default_factory=FixturePose)
+    start_position: np.ndarray = field(default_factory=lambda: np.empty(0))
+    start_orientation: np.ndarray = field(default_factory=lambda: np.empty(0))
 
     def __post_init__(self) -> None:
         n = None
@@ -98,6 +119,50 @@ class Demonstration:
             raise InvalidDemonstration("t must be strictly increasing")
         if not (self.rate > 0 and np.isfinite(self.rate)):
             raise InvalidDemonstration(f"rate must be a positive number of Hz, got {self.rate}")
+        self._check_frames()
+
+    def _check_frames(self) -> None:
+        try:
+            object.__setattr__(self, "fixture_pose", FixturePose.coerce(self.fixture_pose))
+        except InvalidParameter as exc:
+            raise InvalidDemonstration(f"fixture_pose: {exc}") from None
+        for name, first, size in (
+            ("start_position", self.position[0], 3),
+            ("start_orientation", self.orientation[0], 4),
+        ):
+            value = getattr(self, name)
+            missing = value is None or (isinstance(value, np.ndarray) and value.size == 0)
+            try:
+                arr = np.array(first if missing else value, dtype=np.float64)
+            except (TypeError, ValueError):
+                arr = np.empty(0)
+            if arr.shape != (size,) or not np.all(np.isfinite(arr)):
+                raise InvalidDemonstration(
+                    f"{name} must be {size} finite numbers, got {value!r:.80}"
+                )
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    # -- frames -------------------------------------------------------------
+
+    def jack_frame(self, geometry: CellGeometry | None = None) -> Frame:
+        """The jack frame it was taught in (``R_base_jack`` (3, 3), mouth centre (3,) [m])
+        for the cell ``geometry`` (default: the default cell's)."""
+        return jack_frame(self.fixture_pose, geometry)
+
+    def start_frame(self) -> Frame:
+        """The TCP's pose at the start: rotation (3, 3) ``R_base_tcp`` and position (3,) [m]."""
+        rot = np.empty(9)
+        q = np.asarray(self.start_orientation, dtype=np.float64)
+        norm = float(np.linalg.norm(q))
+        if norm < 1e-9:
+            raise InvalidDemonstration("start_orientation is a zero quaternion: no start frame")
+        mujoco.mju_quat2Mat(rot, q / norm)
+        return Frame(rotation=rot.reshape(3, 3), origin=np.array(self.start_position))
+
+    def frames(self, geometry: CellGeometry | None = None) -> dict[str, Frame]:
+        """``{"start": start_frame(), "jack": jack_frame(geometry)}``."""
+        return {"start": self.start_frame(), "jack": self.jack_frame(geometry)}
 
     @property
     def samples(self) -> int:
@@ -126,6 +191,9 @@ class Demonstration:
             "duration_s": self.duration,
             "peak_force_n": self.peak_force,
             "meta": self.meta,
+            "fixture_pose": self.fixture_pose.as_dict(),
+            "start_position": np.asarray(self.start_position).tolist(),
+            "start_orientation": np.asarray(self.start_orientation).tolist(),
         }
 
     def arrays(self) -> dict[str, np.ndarray]:
