@@ -11,7 +11,8 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
+from pydantic_core import PydanticCustomError
 
 from sim.haptic import SCALE_RANGE
 from sim.recorder import RATE_RANGE
@@ -126,7 +127,12 @@ class StateOut(Out):
     force_magnitude: float = Field(description="|force| [N]")
     force_level: Literal["ok", "caution", "limit"]
     force_warning: bool
-    fixture_offset: float = Field(description="fixture position along Y from home [m]")
+    fixture_pose: dict[str, float] = Field(
+        description="the jack's pose: x_mm, y_mm, yaw_deg offsets from its default pose"
+    )
+    fixture_offset: float = Field(
+        description="fixture slide position along the jack's own y axis from its pose [m]"
+    )
     fixture_offset_mm: float
     depth: float = Field(description="insertion depth [m] (0 outside the jack)")
     depth_mm: float
@@ -345,3 +351,48 @@ class VibrationIn(Body):
     amplitude_mm: Finite = Field(
         1.0, gt=AMPLITUDE_MM[0], le=AMPLITUDE_MM[1], description="amplitude [mm], in (0, 5]"
     )
+
+
+# -- the jack's pose ---------------------------------------------------------------------
+
+#: Allowed offsets of the jack from its default pose (sim.fixture checks again).
+FIXTURE_XY_MM = 60.0
+FIXTURE_YAW_DEG = 30.0
+
+
+def _within(limit: float, unit: str) -> Any:
+    """A float field in [-limit, limit] (in the schema as minimum/maximum) whose error
+    names the whole range."""
+
+    def check(value: float) -> float:
+        if not -limit <= value <= limit:
+            raise PydanticCustomError(
+                "out_of_range", f"must be within -{limit:g} to {limit:g} {unit}"
+            )
+        return value
+
+    return Annotated[
+        float,
+        Field(json_schema_extra={"minimum": -limit, "maximum": limit}),
+        AfterValidator(check),
+    ]
+
+
+class FixturePoseIn(Body):
+    """The jack's pose in the table plane, as offsets from its default pose."""
+
+    x_mm: _within(FIXTURE_XY_MM, "mm") = Field(0.0, description="x offset, -60 to 60 [mm]")  # type: ignore[valid-type]
+    y_mm: _within(FIXTURE_XY_MM, "mm") = Field(0.0, description="y offset, -60 to 60 [mm]")  # type: ignore[valid-type]
+    yaw_deg: _within(FIXTURE_YAW_DEG, "deg") = Field(  # type: ignore[valid-type]
+        0.0, description="rotation about the base z axis through the mouth, -30 to 30 [deg]"
+    )
+
+
+class FixtureOut(Out):
+    x_mm: float = Field(description="x offset from the default pose [mm]")
+    y_mm: float = Field(description="y offset from the default pose [mm]")
+    yaw_deg: float = Field(description="yaw from the default pose [deg]")
+    default: bool = Field(description="the jack stands at its default pose")
+    mouth: list[float] = Field(description="the mouth's centre, base frame [m]")
+    axis: list[float] = Field(description="the jack's y axis (vibration, shift), base frame")
+    range: dict[str, float] = Field(description="allowed |offset|: x_mm, y_mm, yaw_deg")

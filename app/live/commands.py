@@ -21,6 +21,7 @@ from sim.cell import Cell, CellState
 from sim.demonstration import Demonstration
 from sim.disturbance import Disturbance
 from sim.execution import ExecutionConfig, ExecutionResult, Executor, RunSession
+from sim.fixture import FixturePose
 from sim.haptic import HapticMapping
 from sim.recorder import ChunkCallback, Recorder, RecorderConfig
 from sim.reference import Reference
@@ -140,6 +141,18 @@ class LiveCommands:
             self._no_recording("stop the recording", "before resetting the cell")
             self.haptic.release()
             return self.cell.reset()
+
+        return self.call(do)
+
+    def set_fixture_pose(self, pose: FixturePose) -> CellState:
+        """Move the jack to ``pose`` (the cell is reset: the plug may sit in the old jack);
+        refused while recording or running."""
+
+        def do() -> CellState:
+            self._no_run("moving the jack")
+            self._no_recording("stop the recording", "before moving the jack")
+            self.haptic.release()
+            return self.cell.set_fixture_pose(pose)
 
         return self.call(do)
 

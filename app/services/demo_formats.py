@@ -95,6 +95,9 @@ _META_TYPES: dict[str, tuple[type, ...]] = {
     "source": (str, type(None)),
     "seed": (int, type(None)),
     "meta": (dict,),
+    "fixture_pose": (dict,),
+    "start_position": (list,),
+    "start_orientation": (list,),
 }
 
 

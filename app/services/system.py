@@ -29,6 +29,7 @@ def state_dict(st: Core) -> dict[str, Any]:
         "force_magnitude": fb.magnitude,
         "force_level": fb.level,
         "force_warning": fb.warning,
+        "fixture_pose": st.sim.cell.fixture_pose.as_mm_deg(),
         "fixture_offset": s.fixture_offset,
         "fixture_offset_mm": s.fixture_offset * 1e3,
         "depth": s.depth,
