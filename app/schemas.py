@@ -240,6 +240,11 @@ class LearnIn(Body):
     wait: bool = Field(
         True, description="answer when the model is learned (201); false: at once (202)"
     )
+    task_frames: Literal["auto", "on", "off"] = Field(
+        "auto",
+        description="task-parameterised GMM over the start and jack frames: 'on', 'off', or "
+        "'auto' (on when the demonstrations were taught at more than one jack pose)",
+    )
 
 
 class ModelOut(Out):

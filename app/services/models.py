@@ -34,22 +34,58 @@ def dry_run_summary(model: Any) -> dict[str, Any]:
     return ForceField(cell, ref).dry_run().summary()
 
 
-def _learn(st: Core, job: Job, model_id: int, demo_ids: list[int], cfg: LearnConfig) -> Any:
+def _learn(
+    st: Core, job: Job, model_id: int, demo_ids: list[int], cfg: LearnConfig, frames: str
+) -> Any:
     from learning import learn
 
     models = st.store.models
     try:
         job.report(0.0, "loading")
         demos = [st.store.demonstrations.get(i)[1] for i in demo_ids]
-        model = learn(demos, config=cfg, progress=lambda stage, f: job.report(f, stage))
+        model = learn(
+            demos,
+            config=cfg,
+            progress=lambda stage, f: job.report(f, stage),
+            frames=task_frames(demos, frames),
+        )
         job.report(0.0, "dry_run")
         verdict = dry_run_summary(model)
-        models.save_ready(model_id, model.to_arrays(), {**model.metadata(), "dry_run": verdict})
+        meta = {**model.metadata(), "dry_run": verdict, "taught_poses": taught_poses(demos)}
+        models.save_ready(model_id, model.to_arrays(), meta)
     except BaseException as exc:
         reason = str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
         models.mark_failed(model_id, reason)
         raise
     return {"model_id": model_id}
+
+
+def task_frames(demos: list[Any], mode: str) -> list[dict[str, Any]] | None:
+    """Each demonstration's frames ({"start", "jack"} as :class:`learning.Frame`) for a
+    task-parameterised model, or None for a plain one. ``mode``: "on", "off", or "auto"
+    (task-parameterised when the demonstrations were taught at more than one jack pose)."""
+    from learning import Frame
+
+    poses = {tuple(d.fixture_pose.as_dict().values()) for d in demos}
+    if mode == "off" or (mode == "auto" and len(poses) < 2):
+        return None
+    return [
+        {name: Frame(rotation=f.rotation, origin=f.origin) for name, f in d.frames().items()}
+        for d in demos
+    ]
+
+
+def taught_poses(demos: list[Any]) -> list[dict[str, float]]:
+    """The jack poses the demonstrations were taught at (x_mm, y_mm, yaw_deg each)."""
+    return [d.fixture_pose.as_mm_deg() for d in demos]
+
+
+def pose_inside(taught: list[dict[str, float]], pose: dict[str, float], tol: float = 1e-6) -> bool:
+    """``pose`` lies in the box the taught poses span (per axis: x, y, yaw)."""
+    return bool(taught) and all(
+        min(p[k] for p in taught) - tol <= pose[k] <= max(p[k] for p in taught) + tol
+        for k in ("x_mm", "y_mm", "yaw_deg")
+    )
 
 
 def model_out(st: Core, info: dict[str, Any], *, rate_hz: float | None = None) -> dict[str, Any]:
@@ -66,6 +102,14 @@ def model_out(st: Core, info: dict[str, Any], *, rate_hz: float | None = None) -
         out["summary"]["config"] = meta.get("config")
         out["quality"] = meta.get("quality")
         out["dry_run"] = meta.get("dry_run")
+        taught = meta.get("taught_poses") or [{"x_mm": 0.0, "y_mm": 0.0, "yaw_deg": 0.0}]
+        live = st.sim.cell.fixture_pose.as_mm_deg()
+        out["poses"] = {
+            "task_parameterised": bool(meta.get("task_frames")),
+            "taught": taught,
+            "live": live,
+            "live_inside": pose_inside(taught, live),
+        }
     if rate_hz is not None and info["status"] == "ready":
         _, arrays = st.store.models.load(info["id"])
         out["reference"] = _decimated(arrays, rate_hz)
@@ -125,12 +169,15 @@ def create_model(st: Core, body: LearnIn) -> dict[str, Any]:
         "clusters": body.clusters,
         "components": body.components,
         "allow_incomplete": body.allow_incomplete,
+        "task_frames": body.task_frames,
     }
     with st.control:
         st.jobs.check_room("learn")  # 429 busy: nothing is created when the lane is full
         model_id = st.store.models.create_pending(session_id, ids, params)
         job = st.jobs.submit(
-            "learn", lambda job: _learn(st, job, model_id, ids, cfg), ref={"model_id": model_id}
+            "learn",
+            lambda job: _learn(st, job, model_id, ids, cfg, body.task_frames),
+            ref={"model_id": model_id},
         )
     if not body.wait:
         return model_out(st, st.store.models.get(model_id))
