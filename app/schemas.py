@@ -356,6 +356,13 @@ class VibrationIn(Body):
     amplitude_mm: Finite = Field(
         1.0, gt=AMPLITUDE_MM[0], le=AMPLITUDE_MM[1], description="amplitude [mm], in (0, 5]"
     )
+    trials: int = Field(
+        4,
+        ge=1,
+        le=10,
+        description="insertions per frequency and controller, each with its own seeded "
+        "vibration phase at onset (the paper's Table 1 averages 4); 1 to 10",
+    )
 
 
 # -- the jack's pose ---------------------------------------------------------------------

@@ -41,6 +41,7 @@ def _vibration(st: Core, job: Job, run_id: int, model: Any, body: VibrationIn) -
             reference,
             freqs=tuple(body.freqs_hz),
             amplitude=body.amplitude_mm * 1e-3,
+            trials=body.trials,
             progress=progress,
             workers=1,
         )
@@ -48,7 +49,12 @@ def _vibration(st: Core, job: Job, run_id: int, model: Any, body: VibrationIn) -
         for (freq, ctrl), res in result["results"].items():  # type: ignore[union-attr]
             for name, arr in res.record.traces.items():
                 traces[f"f{freq:g}_{ctrl}.{name}"] = arr
-        outcome = {"rows": result["rows"], "amplitude_m": result["amplitude_m"]}
+        outcome = {
+            "rows": result["rows"],
+            "amplitude_m": result["amplitude_m"],
+            "spread": result["spread"],
+            "trials": body.trials,
+        }
         runs.finish(run_id, "succeeded", outcome=outcome, traces=traces)
         return {"run_id": run_id, "rows": result["rows"]}
     except BaseException as exc:

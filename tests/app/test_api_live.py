@@ -150,7 +150,12 @@ def test_vibration_experiment_in_the_background(inproc, trained):
     client, _ = inproc
     r = client.post(
         "/api/experiments/vibration",
-        json={"model_id": trained["model_id"], "freqs_hz": [1.0], "amplitude_mm": 1.0},
+        json={
+            "model_id": trained["model_id"],
+            "freqs_hz": [1.0],
+            "amplitude_mm": 1.0,
+            "trials": 1,
+        },
     )
     assert r.status_code == 202, r.text
     exp_id = r.json()["id"]
