@@ -20,10 +20,16 @@ malformed JSON body                                   400     ``malformed_json``
 ``Unauthorized``                                      401     ``unauthorized``
 ``PayloadTooLarge``                                   413     ``payload_too_large``
 ``UnsupportedMediaType``                              415     ``unsupported_media_type``
+``RecordingTooShort`` (fewer than 2 samples at stop)   422     ``recording_too_short``
+a known path with another method                      405     ``method_not_allowed``
 ``Busy`` (a job lane is full; ``Retry-After``)         429     ``busy``
 ``StoreUnavailable``, ``ServiceUnavailable``           503     snake case of the class
 anything else                                         500     ``internal_error``
 ====================================================  ======  =========================
+
+A 405 carries ``Allow`` with every method the path has (all its routes, not only
+the first one the router found), a 401 ``WWW-Authenticate: Bearer``, a 429
+``Retry-After``.
 """
 
 from __future__ import annotations
@@ -51,10 +57,12 @@ __all__ = [
     "MalformedJson",
     "Missing",
     "PayloadTooLarge",
+    "RecordingTooShort",
     "ServiceUnavailable",
     "Unauthorized",
     "Unprocessable",
     "UnsupportedMediaType",
+    "allowed_methods",
     "error_json",
     "error_response",
     "install_error_handler",
@@ -148,6 +156,13 @@ class Unprocessable(ApiError):
     code = "invalid_request"
 
 
+class RecordingTooShort(Unprocessable):
+    """A recording stopped with fewer than 2 samples: it is discarded (its row deleted),
+    so ``GET /api/demos/{id}`` and its export answer 404 afterwards."""
+
+    code = "recording_too_short"
+
+
 class ServiceUnavailable(ApiError):
     """A part of the studio (the simulation thread, a feature) cannot serve the request."""
 
@@ -215,17 +230,49 @@ def error_response(exc: BaseException) -> tuple[int, str, str]:
     return 500, "internal_error", f"unexpected {type(exc).__name__}: {exc}; see the server log"
 
 
+#: The methods a 405's ``Allow`` may name.
+_METHODS = ("GET", "HEAD", "POST", "PUT", "PATCH", "DELETE", "OPTIONS")
+
+
+def allowed_methods(routes: list[Any], scope: dict[str, Any]) -> list[str]:
+    """Every method some route fully matches for the request's path: the ``Allow`` of a
+    405. (Starlette's router names only the first route it finds, but a path such as
+    ``/api/demos`` has one route per method.)"""
+    from starlette.routing import Match
+
+    allowed = []
+    for method in _METHODS:
+        probe = {**scope, "method": method}
+        if any(route.matches(probe)[0] is Match.FULL for route in routes):
+            allowed.append(method)
+    return allowed
+
+
 async def _handle(request: Request, exc: Exception) -> JSONResponse:
     status, code, detail = error_response(exc)
     if status >= 500 and not isinstance(exc, ApiError | StoreError):
         log.error("%s %s failed", request.method, request.url.path, exc_info=exc)
+    if status == 405:
+        allow = allowed_methods(request.app.router.routes, dict(request.scope))
+        detail = (
+            f"Method Not Allowed: {request.method} {request.url.path}; "
+            f"this path allows {', '.join(allow) or 'no method'}"
+        )
+        return JSONResponse(
+            {"error": code, "detail": detail}, status_code=405, headers={"Allow": ", ".join(allow)}
+        )
     return error_json(exc)
 
 
 def error_json(exc: BaseException) -> JSONResponse:
-    """The ``{"error", "detail"}`` response of ``exc`` (with its headers, e.g. Retry-After)."""
+    """The ``{"error", "detail"}`` response of ``exc`` (with its headers: Retry-After,
+    WWW-Authenticate, and Starlette's own, such as a 405's Allow)."""
     status, code, detail = error_response(exc)
-    headers = exc.headers if isinstance(exc, ApiError) else None
+    headers: dict[str, str] | None = None
+    if isinstance(exc, ApiError):
+        headers = exc.headers
+    elif isinstance(exc, StarletteHTTPException) and exc.headers:
+        headers = dict(exc.headers)
     if status == 401 and headers is None:
         headers = {"WWW-Authenticate": "Bearer"}
     return JSONResponse({"error": code, "detail": detail}, status_code=status, headers=headers)

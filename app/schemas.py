@@ -4,20 +4,31 @@ Units: positions in metres, forces in newtons, times in seconds, except where
 a field name says otherwise (``_mm``, ``_hz``). Vectors are JSON arrays in the
 base frame, quaternions ``[w, x, y, z]``. Request bodies refuse unknown fields
 and non-finite numbers (NaN, inf), so a typo or a NaN is a 422, never a
-silent default.
+silent default. They are strict about JSON types: a number field takes a JSON
+number (an integer is a number), never ``true`` or ``"1"``; an integer field
+takes a JSON integer, a boolean field only ``true`` or ``false``. Every rule a
+body is checked against is in its JSON Schema (ranges, distinct ids, the
+values a disturbance kind needs), so a schema-valid body is refused only for
+the state of the studio (404, 409, 429) or for what the schema cannot say
+(documented on the operation).
 """
 
 from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, Strict, model_validator
 
 from sim.haptic import SCALE_RANGE
 from sim.recorder import RATE_RANGE
 
-Finite = Annotated[float, Field(allow_inf_nan=False)]
-Vec3 = Annotated[tuple[Finite, Finite, Finite], Field(description="(x, y, z), base frame [m]")]
+#: A finite JSON number (an integer is one; a boolean or a string is not).
+Finite = Annotated[float, Strict(), Field(allow_inf_nan=False)]
+#: Three finite numbers. (``strict=False`` only lets the JSON array become a tuple;
+#: each item stays strict.)
+Vec3 = Annotated[
+    tuple[Finite, Finite, Finite], Field(strict=False, description="(x, y, z), base frame [m]")
+]
 
 #: Ranges accepted at the API (the packages check again).
 MAX_CLUSTERS = 50
@@ -39,9 +50,10 @@ SessionName = Annotated[
 
 
 class Body(BaseModel):
-    """Base of every request body: unknown fields and NaN/inf are refused."""
+    """Base of every request body: unknown fields, NaN/inf and the wrong JSON type (a
+    boolean or a string for a number, a number for a boolean) are refused."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
 
 class Out(BaseModel):
@@ -220,6 +232,7 @@ class LearnIn(Body):
     demo_ids: list[int] = Field(
         min_length=2,
         max_length=50,
+        json_schema_extra={"uniqueItems": True},
         description="ids of 2 to 50 distinct demonstrations to learn from",
     )
     clusters: int = Field(
@@ -264,7 +277,41 @@ class ModelOut(Out):
 # -- runs ------------------------------------------------------------------------------
 
 
+def _disturbance_kinds(schema: dict[str, Any]) -> None:
+    """The values each kind needs, in the JSON Schema (the validator below checks the
+    same): a vibration a positive amplitude and frequency, a shift a non-zero step."""
+    schema["anyOf"] = [
+        {
+            "title": "none",
+            "properties": {"kind": {"const": "none"}},
+        },
+        {
+            "title": "vibration",
+            "required": ["kind", "amplitude_mm", "frequency_hz"],
+            "properties": {
+                "kind": {"const": "vibration"},
+                "amplitude_mm": {"exclusiveMinimum": AMPLITUDE_MM[0]},
+                "frequency_hz": {"exclusiveMinimum": FREQUENCY_HZ[0]},
+            },
+        },
+        {
+            "title": "shift",
+            "required": ["kind", "shift_mm"],
+            "properties": {
+                "kind": {"const": "shift"},
+                "shift_mm": {"not": {"const": 0}},
+            },
+        },
+    ]
+
+
 class DisturbanceIn(Body):
+    """The fixture's motion during a run. ``kind`` says which fields matter: a
+    ``vibration`` needs ``amplitude_mm`` and ``frequency_hz`` both in (0, 5], a
+    ``shift`` a non-zero ``shift_mm`` within [-10, 10]; the others are ignored."""
+
+    model_config = ConfigDict(json_schema_extra=_disturbance_kinds)
+
     kind: Literal["none", "vibration", "shift"] = Field("none", description="fixture motion")
     amplitude_mm: Finite = Field(
         0.0,
@@ -279,7 +326,10 @@ class DisturbanceIn(Body):
         description="vibration frequency [Hz], in (0, 5] for a vibration",
     )
     shift_mm: Finite = Field(
-        0.0, ge=SHIFT_MM[0], le=SHIFT_MM[1], description="step shift along Y [mm], within +-10"
+        0.0,
+        ge=SHIFT_MM[0],
+        le=SHIFT_MM[1],
+        description="step shift along Y [mm], within +-10; non-zero for a shift",
     )
 
     @model_validator(mode="after")

@@ -14,11 +14,15 @@ from fastapi.responses import JSONResponse, Response
 
 from app import limits
 from app.api.deps import StudioDep
+from app.api.paths import id_segment
 from app.errors import PayloadTooLarge, UnsupportedMediaType
 from app.schemas import SESSION_DEFAULT, DemoOut, JobOut, SynthesizeIn
 from app.services import demo_formats, demos
 from app.services.core import Core
 from sim.demonstration import Demonstration
+
+#: ``{demo_id}``, but not the sibling route ``/synthesize`` (405 there, not 422).
+_ID = id_segment("demo_id", "synthesize")
 
 router = APIRouter(prefix="/api/demos", tags=["demonstrations"])
 
@@ -28,9 +32,11 @@ _IMPORT_BODY = {
         "required": True,
         "description": "a demonstration as exported by GET /api/demos/{id}/data: JSON "
         "(application/json), CSV (text/csv) or the .npz of `lfd-studio demo synth` "
-        "(application/octet-stream)",
+        "(application/octet-stream). Beyond the schema (422 `invalid_demonstration`): "
+        "every array has the same number of samples and `t` strictly increases; a CSV "
+        "has the exported header, an .npz the exported arrays",
         "content": {
-            "application/json": {"schema": {"type": "object"}},
+            "application/json": {"schema": demo_formats.json_schema()},
             "text/csv": {"schema": {"type": "string"}},
             "application/octet-stream": {"schema": {"type": "string", "format": "binary"}},
         },
@@ -99,21 +105,21 @@ async def _read_limited(request: Request, limit: int) -> bytes:
     response_model=JobOut,
     summary="Synthesise scripted demonstrations in the background",
 )
-def synthesize_demos(body: SynthesizeIn, st: StudioDep) -> dict[str, Any]:
+def synthesize_demos(st: StudioDep, body: SynthesizeIn | None = None) -> dict[str, Any]:
     """The scripted human-like demonstrator drives the same haptic path as a person,
     headless in a worker's own cell (not the live one). Poll ``GET /api/jobs/{id}``;
-    its result lists the new demonstration ids. 429 ``busy`` when the synthesis lane is
-    full (1 running, 4 waiting)."""
-    return demos.start_synthesis(st, body)
+    its result lists the new demonstration ids. Every field has a default: no body is
+    ``{}``. 429 ``busy`` when the synthesis lane is full (1 running, 4 waiting)."""
+    return demos.start_synthesis(st, body or SynthesizeIn.model_validate({}))
 
 
-@router.get("/{demo_id}", response_model=DemoOut, summary="One demonstration's summary")
+@router.get(f"/{_ID}", response_model=DemoOut, summary="One demonstration's summary")
 def get_demo(demo_id: int, st: StudioDep) -> dict[str, Any]:
     return st.store.demonstrations.info(demo_id)
 
 
 @router.delete(
-    "/{demo_id}", status_code=status.HTTP_204_NO_CONTENT, summary="Delete a demonstration"
+    f"/{_ID}", status_code=status.HTTP_204_NO_CONTENT, summary="Delete a demonstration"
 )
 def delete_demo(demo_id: int, st: StudioDep) -> Response:
     """409 while it is being recorded. Models learned from it keep their own arrays."""
@@ -122,7 +128,7 @@ def delete_demo(demo_id: int, st: StudioDep) -> Response:
 
 
 @router.get(
-    "/{demo_id}/data",
+    f"/{_ID}/data",
     summary="Export a demonstration's arrays (csv, npz or json)",
     responses={200: {"content": {"text/csv": {}, "application/octet-stream": {}}}},
 )

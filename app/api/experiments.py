@@ -10,10 +10,14 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Query, status
 
 from app.api.deps import StudioDep
+from app.api.paths import id_segment
 from app.errors import Missing
 from app.schemas import RunOut, VibrationIn
 from app.services import experiments
 from app.services.runs import run_out
+
+#: ``{run_id}``, but not the sibling route ``/vibration`` (405 there, not 422).
+_ID = id_segment("run_id", "vibration")
 
 router = APIRouter(prefix="/api/experiments", tags=["experiments"])
 
@@ -41,7 +45,7 @@ def list_experiments(
     return [run_out(st, info) for info in st.store.runs.list(sid, kind="experiment")]
 
 
-@router.get("/{run_id}", response_model=RunOut, summary="One experiment with its table")
+@router.get(f"/{_ID}", response_model=RunOut, summary="One experiment with its table")
 def get_experiment(
     run_id: int,
     st: StudioDep,

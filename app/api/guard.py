@@ -11,7 +11,7 @@ import hmac
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app import limits
-from app.errors import PayloadTooLarge, Unauthorized, error_json
+from app.errors import PayloadTooLarge, Unauthorized, allowed_methods, error_json
 
 __all__ = ["Guard"]
 
@@ -21,7 +21,8 @@ UPLOAD_PATHS = ("/api/demos",)
 
 class Guard:
     """Pure ASGI middleware: with a token, bearer auth on changes (401, checked first, so
-    a request without the token learns nothing else), then the body size limits (413:
+    a request without the token learns nothing else; only a method the path has no
+    route for gets its 405 with ``Allow``, which the public schema says anyway), then the body size limits (413:
     a declared ``Content-Length`` at once, a chunked body while it arrives). No CORS
     headers are ever added: browsers keep other origins' pages out. (Pure ASGI, not
     ``@app.middleware``: it adds microseconds, not a task per request, to the 50 Hz
@@ -37,7 +38,7 @@ class Guard:
             return
         headers = dict(scope.get("headers") or ())
         changes = scope.get("method") not in ("GET", "HEAD", "OPTIONS")
-        if self.token is not None and changes:
+        if self.token is not None and changes and not _not_allowed(scope):
             if not hmac.compare_digest(headers.get(b"authorization", b""), self.token):
                 exc: Exception = Unauthorized(
                     "this studio needs its token on every change: send the header "
@@ -62,6 +63,17 @@ class Guard:
                 return
             receive = _replay(body, receive)
         await self.app(scope, receive, send)
+
+
+def _not_allowed(scope: Scope) -> bool:
+    """A known path with a method it has no route for: the router answers 405 with
+    ``Allow`` (what the public schema says anyway), with or without the token."""
+    app = scope.get("app")
+    routes = getattr(getattr(app, "router", None), "routes", None)
+    if not routes:
+        return False
+    allowed = allowed_methods(routes, dict(scope))
+    return bool(allowed) and scope.get("method") not in allowed
 
 
 async def _read_body(receive: Receive, limit: int) -> bytes | None:

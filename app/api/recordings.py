@@ -22,16 +22,20 @@ router = APIRouter(prefix="/api/recordings", tags=["recordings"])
     response_model=DemoOut,
     summary="Start recording a demonstration from the live cell",
 )
-def start_recording(body: RecordingStartIn, st: StudioDep) -> dict[str, Any]:
+def start_recording(st: StudioDep, body: RecordingStartIn | None = None) -> dict[str, Any]:
     """Begins a demonstration in ``session`` at ``rate_hz``; move the handle with
-    ``/api/teach/*`` while it records. 409 while recording or while a run executes."""
-    return st.recordings.start(body)
+    ``/api/teach/*`` while it records. Every field has a default: no body is ``{}``.
+    409 while recording or while a run executes."""
+    return st.recordings.start(body or RecordingStartIn.model_validate({}))
 
 
 @router.post("/stop", response_model=DemoOut, summary="Stop recording; returns the demonstration")
 def stop_recording(st: StudioDep) -> dict[str, Any]:
     """Ends the recording. The demonstration is ``complete`` when the plug ended
-    latched, else ``incomplete`` (kept either way). 409 when nothing is recorded."""
+    latched, else ``incomplete`` (kept either way). 409 when nothing is recorded.
+    422 ``recording_too_short`` when it has fewer than 2 samples (stopped within one
+    sample period of its start): that is no demonstration, so it is discarded, and
+    ``GET /api/demos/{id}`` and ``GET /api/demos/{id}/data`` answer 404 for its id."""
     return st.recordings.stop()
 
 

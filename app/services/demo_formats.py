@@ -77,6 +77,50 @@ def from_json(obj: Any) -> Demonstration:
     return _build(arrays, meta)
 
 
+def json_schema() -> dict[str, Any]:
+    """The JSON Schema of the JSON import body (what :func:`from_json` reads), for the
+    OpenAPI document. What JSON Schema cannot say is in the descriptions (and a 422):
+    every array has the same number of samples, ``t`` strictly increases."""
+    number = {"type": "number"}
+    arrays: dict[str, Any] = {}
+    for name, tail in ARRAY_FIELDS.items():
+        item: dict[str, Any] = number
+        if tail:
+            item = {"type": "array", "items": number, "minItems": tail[0], "maxItems": tail[0]}
+        arrays[name] = {"type": "array", "items": item, "minItems": 2}
+    arrays["t"]["description"] = "sample times [s], strictly increasing"
+    meta_types = {
+        "rate": {"type": "number", "exclusiveMinimum": 0, "description": "[Hz]"},
+        "scale": {"type": "number", "exclusiveMinimum": 0},
+        "success": {"type": "boolean"},
+        "complete": {"type": "boolean"},
+        "source": {"type": ["string", "null"], "minLength": 1, "maxLength": 100},
+        "seed": {"type": ["integer", "null"], "minimum": 0, "maximum": 2**63 - 1},
+        "meta": {"type": "object"},
+    }
+    return {
+        "type": "object",
+        "required": ["arrays"],
+        "additionalProperties": True,
+        "properties": {
+            "format": {"const": FORMAT},
+            "metadata": {
+                "type": "object",
+                "properties": meta_types,
+                "description": "default rate: 1 / the median step of t",
+            },
+            "arrays": {
+                "type": "object",
+                "required": list(ARRAY_FIELDS),
+                "additionalProperties": False,
+                "properties": arrays,
+                "description": f"every array has the same number of samples, 2 to "
+                f"{limits.MAX_SAMPLES} (more: 413); SI units (see GET /api/demos/{{id}}/data)",
+            },
+        },
+    }
+
+
 def check_samples(samples: int) -> None:
     """413 beyond :data:`app.limits.MAX_SAMPLES` samples in one demonstration."""
     if samples > limits.MAX_SAMPLES:

@@ -7,7 +7,9 @@ writer (a crash keeps what was written: the next start turns it into an
 behind the last chunk and answers with its summary. A recording stops by
 itself about a second before :data:`app.limits.MAX_SAMPLES` samples (kept
 like any stopped recording, with a warning in the log), so a forgotten
-recording cannot grow without bound.
+recording cannot grow without bound. A recording stopped with fewer than 2
+samples is not a demonstration: it is discarded (422 ``recording_too_short``,
+its row deleted, so reading or exporting its id answers 404).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from concurrent.futures import Future
 from typing import Any
 
 from app import limits
-from app.errors import ApiError, Conflict
+from app.errors import ApiError, Conflict, RecordingTooShort
 from app.schemas import RecordingStartIn
 from app.services.core import Core
 from sim.demonstration import Demonstration
@@ -118,8 +120,13 @@ class RecordingService:
                 raise Conflict("nothing is being recorded; POST /api/recordings/start first")
             try:
                 demo_id, demo = st.sim.stop_recording()
-            except RecorderError:
-                st.writer.call(demos.delete, demo_id)  # fewer than 2 samples: nothing to keep
-                raise
+            except RecorderError as exc:
+                # Fewer than 2 samples: not a demonstration, so nothing is kept (the row in
+                # `recording` state is deleted; GET /api/demos/{id} answers 404 afterwards).
+                st.writer.call(demos.delete, demo_id)
+                raise RecordingTooShort(
+                    f"{exc}; demonstration {demo_id} was discarded (nothing is kept of a "
+                    "recording this short): record again, longer"
+                ) from exc
             st.writer.call(demos.finish_recording, demo_id, demo)
             return demos.info(demo_id)

@@ -1,84 +1,224 @@
-"""API fuzzing: schemathesis generates requests from the app's own OpenAPI schema.
+"""API fuzzing: schemathesis' own engine runs its coverage, fuzzing and stateful phases
+against the app's OpenAPI schema, with every default check.
 
 One dedicated in-process app (real simulation thread, real SQLite in a
-temporary folder, no viser) with a token, seeded with a session, two
-scripted demonstrations, a model and a finished headless run. Every
-operation of ``/openapi.json`` gets schema-valid ("positive") and
-schema-violating ("negative") cases, a bounded number of each, in two passes:
+temporary folder, no viser) with a token, seeded with a session, two scripted
+demonstrations, a model and a finished headless run. The engine is the one
+``st run`` uses (probing, then the phases), over the ASGI app, in two passes:
 
 1. **Without the token**: every change must be refused with 401 (and
    ``WWW-Authenticate: Bearer``), every read must answer as documented, and
    afterwards the store is exactly as before, every row of every table.
 2. **With the token**: every operation for real. The fuzzer's own rows may
    come and go, but the seeded rows are never deleted (a DELETE of a seeded
-   id is not sent) and must be byte-identical afterwards. Operations that
-   start background work are bounded so the pass stays short on two cores:
-   a valid body gets ``count: 1`` synthesis, at most 6 clusters / 8
-   components with ``wait: false``, a headless run, a one-frequency
-   experiment; the job lanes' own bounds (429 ``busy``) do the rest.
+   demonstration is answered 409 by the test's wrapper, see :class:`Bounded`)
+   and must be byte-identical afterwards.
 
-Both passes check: no 5xx, the status is one the schema documents, the
-content type and the body match the schema, and schema-violating input is
-refused with a 4xx.
+Path and body ids are drawn half of the time from the seeded rows (schemathesis
+"dictionaries"), so the operations reach a real demonstration, model or run.
+Operations that start background work are kept small by :class:`Bounded` so
+the pass stays short on two cores (only values the schema allows are changed,
+so a schema-violating body stays one). Every default check runs; the one
+relaxation is written next to it in :data:`OPERATIONS`.
 """
 
 from __future__ import annotations
 
 import hashlib
+import json
 import time
 from collections import Counter
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from typing import Any
 
 import pytest
 
+from tests.app.conftest import make_client
+
 schemathesis = pytest.importorskip("schemathesis")
 
-from hypothesis import HealthCheck, Phase, given, settings  # noqa: E402
-from hypothesis.errors import Unsatisfiable  # noqa: E402
-from schemathesis import GenerationMode  # noqa: E402
-from schemathesis import checks as st_checks  # noqa: E402
+from schemathesis.config import SchemathesisConfig  # noqa: E402
+from schemathesis.engine import events  # noqa: E402
+from schemathesis.engine import from_schema as engine_for  # noqa: E402
 from schemathesis.python import asgi  # noqa: E402
-from schemathesis.specs.openapi import checks as oa_checks  # noqa: E402
 
 TOKEN = "fuzz-token-0123456789"
 AUTH = {"Authorization": f"Bearer {TOKEN}"}
 SEED_SESSION = "fuzz-seed"
-#: Cases per operation and generation mode (positive, negative), per pass.
-EXAMPLES = 20
-CHECKS = [
-    st_checks.not_a_server_error,
-    oa_checks.status_code_conformance,
-    oa_checks.content_type_conformance,
-    oa_checks.response_headers_conformance,
-    oa_checks.response_schema_conformance,
-    oa_checks.negative_data_rejection,
-]
+#: Fuzzing-phase cases per operation (the coverage phase enumerates its own set),
+#: stateful steps per scenario; the same seed every time (deterministic).
+EXAMPLES = 8
+STEPS = 8
+SEED = 20240514
 _CHANGES = ("POST", "PUT", "PATCH", "DELETE")
+#: The phases the suite requires (probing and the examples phase run too; the
+#: schema has no examples, so the latter has nothing to send).
+PHASES = ("coverage", "fuzzing", "stateful")
+
+#: Per-operation check settings; each with its reason.
+OPERATIONS: list[dict[str, Any]] = [
+    {
+        # The JSON import body's schema says every field and shape, but two rules are
+        # beyond JSON Schema: all arrays have the same number of samples, and t
+        # strictly increases. They are in the body's description and the 422 is
+        # documented on the operation; a schema-valid body that breaks them is
+        # refused with 422 invalid_demonstration, which this check must accept.
+        "include-path": "/api/demos",
+        "include-method": "POST",
+        "checks": {
+            "positive_data_acceptance": {
+                "expected-statuses": ["2xx", "3xx", "401", "403", "404", "409", "422", "429"],
+            }
+        },
+    },
+]
+
+
+class Bounded:
+    """ASGI wrapper the fuzzer talks to (the app's lifespan is run by the fixture).
+
+    * A schema-valid request that starts background work is made small: synthesis
+      ``count: 1``, learning ``wait: false`` with at most 6 clusters / 8 components,
+      a headless run, a one-frequency experiment (each value is replaced only when
+      the schema allows the one it replaces).
+    * A DELETE of a seeded demonstration gets 409 ``conflict`` (documented) without
+      reaching the app: the seeded rows stay.
+    * Every answer's method, path, status and headers are logged for the asserts.
+    """
+
+    def __init__(self, app: Any) -> None:
+        self.app = app
+        self.kept: set[int] = set()
+        self.log: list[tuple[str, str, int, dict[str, str]]] = []
+
+    async def __call__(self, scope: dict[str, Any], receive: Any, send: Any) -> None:
+        if scope["type"] == "lifespan":  # the fixture runs the app's own lifespan
+            while True:
+                message = await receive()
+                await send({"type": message["type"] + ".complete"})
+                if message["type"] == "lifespan.shutdown":
+                    return
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        method, path = scope["method"], scope["path"]
+        if method == "DELETE" and path.startswith("/api/demos/"):
+            tail = path.rsplit("/", 1)[-1]
+            if tail.isdigit() and int(tail) in self.kept and _authorised(scope):
+                await _conflict(send, f"demonstration {tail} is kept by the fuzz test")
+                self.log.append((method, path, 409, {}))
+                return
+        if method == "POST" and path in _BOUNDS:
+            receive = await _bounded_body(receive, _BOUNDS[path])
+        status: list[int] = []
+
+        async def logged(message: dict[str, Any]) -> None:
+            if message["type"] == "http.response.start":
+                status.append(message["status"])
+                headers = {k.decode().lower(): v.decode() for k, v in message.get("headers", [])}
+                self.log.append((method, path, message["status"], headers))
+            await send(message)
+
+        await self.app(scope, receive, logged)
+
+
+def _authorised(scope: dict[str, Any]) -> bool:
+    return dict(scope.get("headers") or ()).get(b"authorization") == AUTH[
+        "Authorization"
+    ].encode()
+
+
+async def _conflict(send: Any, detail: str) -> None:
+    body = json.dumps({"error": "conflict", "detail": detail}).encode()
+    headers = [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())]
+    await send({"type": "http.response.start", "status": 409, "headers": headers})
+    await send({"type": "http.response.body", "body": body})
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _synth(body: dict[str, Any]) -> None:
+    if _is_int(body.get("count")) and 1 <= body["count"] <= 20:
+        body["count"] = 1
+    elif "count" not in body:
+        body["count"] = 1
+
+
+def _learn(body: dict[str, Any]) -> None:
+    if body.get("wait", True) is True:
+        body["wait"] = False
+    for key, top in (("clusters", 6), ("components", 8)):
+        if _is_int(body.get(key)) and top < body[key] <= 64:
+            body[key] = top
+        elif key not in body:
+            body[key] = top
+
+
+def _run(body: dict[str, Any]) -> None:
+    if body.get("realtime", True) is True:
+        body["realtime"] = False
+
+
+def _experiment(body: dict[str, Any]) -> None:
+    freqs = body.get("freqs_hz")
+    if isinstance(freqs, list) and 1 < len(freqs) <= 10:
+        body["freqs_hz"] = freqs[:1]
+    elif "freqs_hz" not in body:
+        body["freqs_hz"] = [1.0]
+
+
+_BOUNDS = {
+    "/api/demos/synthesize": _synth,
+    "/api/models": _learn,
+    "/api/runs": _run,
+    "/api/experiments/vibration": _experiment,
+}
+
+
+async def _bounded_body(receive: Any, bound: Any) -> Any:
+    """``receive`` replaying the body, bounded when it is a JSON object."""
+    chunks = []
+    while True:
+        message = await receive()
+        chunks.append(message.get("body", b""))
+        if not message.get("more_body", False):
+            break
+    raw = b"".join(chunks)
+    try:
+        body = json.loads(raw) if raw else None
+    except ValueError:
+        body = None
+    if isinstance(body, dict):
+        bound(body)
+        raw = json.dumps(body).encode()
+    sent = False
+
+    async def replay() -> dict[str, Any]:
+        nonlocal sent
+        if sent:
+            return await receive()
+        sent = True
+        return {"type": "http.request", "body": raw, "more_body": False}
+
+    return replay
 
 
 class Fuzz:
-    """The fuzzed app, its schema, the seeded ids and a requests client on the app."""
+    """The fuzzed app, the wrapper the fuzzer calls, the seeded ids and a client."""
 
-    def __init__(self, app: Any, schema: Any, client: Any) -> None:
+    def __init__(self, app: Any, client: Any) -> None:
         self.app = app
-        self.schema = schema
+        self.bounded = Bounded(app)
         self.client = client
         self.seeded: dict[str, list[int]] = {}
-        #: A seeded row for each path parameter name.
-        self.pins: dict[str, int] = {}
+        #: Seeded ids by path parameter name (drawn half of the time).
+        self.pins: dict[str, list[int]] = {}
 
     @property
     def studio(self) -> Any:
         return self.app.state.studio
-
-    def start(self) -> None:
-        """Start the app's lifespan if it is not running. (schemathesis' pytest plugin ends
-        the lifespans it started at every test's teardown; the store stays on disk, so
-        the next test finds a restarted studio over the same rows.)"""
-        with asgi.get_client(self.app):
-            pass
-        assert self.studio is not None
 
     def wait_job(self, job_id: int, timeout: float = 180.0) -> dict[str, Any]:
         deadline = time.monotonic() + timeout
@@ -151,10 +291,11 @@ def fuzz(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Fuzz]:
     app = create_app(
         Settings(data_dir=data, port=0, viser_port=0, sample=False, token=TOKEN, viser=False)
     )
-    schema = schemathesis.openapi.from_asgi("/openapi.json", app)  # starts the lifespan
+    # The app's lifespan runs in Starlette's test client, not in schemathesis' registry
+    # (the engine ends the lifespans it knows at the end of every run).
     try:
-        with asgi.get_client(app) as client:
-            fz = Fuzz(app, schema, client)
+        with make_client(app) as client:
+            fz = Fuzz(app, client)
             _seed(fz)
             yield fz
     finally:
@@ -179,138 +320,120 @@ def _seed(fz: Fuzz) -> None:
     run = c.get(f"/api/runs/{r.json()['id']}", params={"traces": "false"}).json()
     assert not run["active"], run
     fz.seeded = {"demos": demo_ids, "models": [model["id"]], "runs": [run["id"]]}
+    fz.bounded.kept = set(demo_ids)
     session_id = fz.studio.store.sessions.by_name(SEED_SESSION)["id"]
     fz.pins = {
-        "demo_id": demo_ids[0],
-        "model_id": model["id"],
-        "run_id": run["id"],
-        "session_id": session_id,
-        "job_id": job["id"],
+        "demo_id": demo_ids,
+        "model_id": [model["id"]],
+        "run_id": [run["id"]],
+        "session_id": [session_id],
+        "job_id": [job["id"]],
     }
 
 
-def _bounded(case: Any) -> None:
-    """Keep a schema-valid request that starts background work small (see the docstring)."""
-    body = case.body
-    if not isinstance(body, dict) or case.method != "POST":
-        return
-    if case.path == "/api/demos/synthesize":
-        body["count"] = 1
-    elif case.path == "/api/models":
-        body["wait"] = False
-        body["clusters"] = min(int(body.get("clusters", 6)), 6)
-        body["components"] = min(int(body.get("components", 8)), 8)
-    elif case.path == "/api/runs":
-        body["realtime"] = False
-    elif case.path == "/api/experiments/vibration" and body.get("freqs_hz"):
-        body["freqs_hz"] = body["freqs_hz"][:1]
+def _config(fz: Fuzz, headers: dict[str, str]) -> SchemathesisConfig:
+    pins = fz.pins
+    parameters: dict[str, Any] = {}
+    for name in pins:
+        parameters[f"path.{name}"] = {"dictionary": name, "probability": 0.5}
+    parameters["body.model_id"] = {"dictionary": "model_id", "probability": 0.5}
+    parameters["query.session"] = {"dictionary": "session", "probability": 0.5}
+    dictionaries: dict[str, Any] = {n: {"values": v} for n, v in pins.items()}
+    dictionaries["session"] = {"values": [SEED_SESSION]}
+    return SchemathesisConfig.from_dict(
+        {
+            "seed": SEED,
+            "workers": 1,
+            "continue-on-failure": True,
+            "headers": headers,
+            "generation": {"max-examples": EXAMPLES, "deterministic": True, "database": "none"},
+            "phases": {"stateful": {"max-steps": STEPS}},
+            "dictionaries": dictionaries,
+            "parameters": parameters,
+            "operations": OPERATIONS,
+        }
+    )
 
 
-def _run_pass(
-    fz: Fuzz,
-    *,
-    headers: dict[str, str],
-    extra: Callable[[Any, Any], None] | None = None,
-    send: Callable[[Any, GenerationMode], bool] | None = None,
-) -> tuple[Counter[str], dict[str, list[str]]]:
-    """Every operation, positive then negative cases; returns (cases sent per operation,
-    distinct failures per operation)."""
-    sent: Counter[str] = Counter()
-    failures: dict[str, list[str]] = {}
-    statuses: Counter[tuple[str, int]] = Counter()
+class Report:
+    """What one engine run did: cases per phase, failures, and the answers logged."""
 
-    def cases(operation: Any, mode: GenerationMode, pinned: dict[str, int]) -> Callable[[], None]:
-        @settings(
-            max_examples=EXAMPLES,
-            deadline=None,
-            database=None,
-            derandomize=True,
-            phases=[Phase.explicit, Phase.generate],
-            suppress_health_check=list(HealthCheck),
-        )
-        @given(case=operation.as_strategy(generation_mode=mode, path_parameters=pinned or None))
-        def one(case: Any) -> None:
-            if send is not None and not send(case, mode):
-                return
-            sent[operation.label] += 1
-            try:
-                response = case.call_and_validate(headers=headers, checks=CHECKS)
-                statuses[(operation.label, response.status_code)] += 1
-                if extra is not None:
-                    extra(case, response)
-            except (Exception, BaseExceptionGroup) as exc:  # noqa: BLE001 - collected
-                seen = failures.setdefault(operation.label, [])
-                text = str(exc).strip() or repr(exc)
-                first = text.splitlines()[0]
-                if len(seen) < 3 and not any(first in s for s in seen):
-                    seen.append(f"[{mode.value}] {first}\n{text[:1500]}")
+    def __init__(self) -> None:
+        self.cases: Counter[str] = Counter()
+        self.failures: list[str] = []
+        self.statuses: Counter[int] = Counter()
 
-        return one
-
-    for result in fz.schema.get_all_operations():
-        operation = result.ok()
-        # Generated ids rarely name a row: also fuzz each operation on a seeded row
-        # (its query and body), except a DELETE (the seeded rows stay).
-        names = [p.name for p in operation.path_parameters]
-        pins: list[dict[str, int]] = [{}]
-        if names and all(n in fz.pins for n in names) and operation.method.upper() != "DELETE":
-            pins.append({n: fz.pins[n] for n in names})
-        for pinned in pins:
-            for mode in (GenerationMode.POSITIVE, GenerationMode.NEGATIVE):
-                try:
-                    cases(operation, mode, pinned)()
-                except Unsatisfiable:  # nothing to violate (negative mode, no parameters)
-                    pass
-
-    answered = Counter(code for (_, code), n in statuses.items() for _ in range(n))
-    print(f"statuses: {dict(sorted(answered.items()))}")
-    return sent, failures
+    def text(self, name: str) -> str:
+        lines = [f"{name}: cases per phase {dict(self.cases)}; statuses {dict(self.statuses)}"]
+        lines += sorted(set(self.failures))[:40]
+        return "\n".join(lines)
 
 
-def _report(name: str, sent: Counter[str], failures: dict[str, list[str]]) -> str:
-    lines = [f"{name}: {sum(sent.values())} cases over {len(sent)} operations"]
-    for label, items in failures.items():
-        lines.append(f"== {label}")
-        lines.extend(items)
-    return "\n".join(lines)
+def _engine(fz: Fuzz, headers: dict[str, str]) -> Report:
+    """One ``st run``: probing, then the coverage, fuzzing and stateful phases."""
+    schema = schemathesis.openapi.from_asgi("/openapi.json", fz.bounded, config=_config(fz, headers))
+    report = Report()
+    start = len(fz.bounded.log)
+    for event in engine_for(schema).execute():
+        if isinstance(event, events.ScenarioFinished):
+            report.cases[event.phase.value] += len(event.recorder.cases)
+            for checks in event.recorder.checks.values():
+                for check in checks:
+                    if check.status.name == "FAILURE":
+                        info = check.failure_info
+                        message = info.failure.message if info is not None else ""
+                        code = info.code_sample if info is not None else ""
+                        report.failures.append(
+                            f"[{event.phase.value}] {event.label} {check.name}: {message}"
+                            f"\n    reproduce: {code[:600]}"
+                        )
+        elif isinstance(event, events.NonFatalError):
+            report.failures.append(f"[error] {event.label}: {event.info}")
+        elif isinstance(event, events.FatalError | events.Interrupted):
+            report.failures.append(f"[fatal] {event!r}")
+    report.statuses.update(status for _, _, status, _ in fz.bounded.log[start:])
+    return report
+
+
+def _assert_phases_ran(report: Report) -> None:
+    for phase in PHASES:
+        assert report.cases[phase] > 0, report.text(f"phase {phase} sent nothing")
 
 
 def test_fuzz_without_the_token_changes_nothing(fuzz: Fuzz) -> None:
-    fuzz.start()
+    fuzz.idle()
     before = snapshot(fuzz.studio.store)
-
-    def refused(case: Any, response: Any) -> None:
-        if case.method.upper() in _CHANGES:
-            assert response.status_code == 401, (case.method, case.path, response.text)
-            assert response.headers.get("www-authenticate") == ["Bearer"]
-            assert response.json()["error"] == "unauthorized"
-
-    sent, failures = _run_pass(fuzz, headers={}, extra=refused)
-    print(_report("without the token", sent, failures))
-    assert not failures, _report("without the token", sent, failures)
-    assert sum(sent.values()) >= 300
+    start = len(fuzz.bounded.log)
+    report = _engine(fuzz, headers={})
+    print(report.text("without the token"))
+    assert not report.failures, report.text("without the token")
+    _assert_phases_ran(report)
+    # A change of a documented operation is 401; a method the path has no route for
+    # is 405 with Allow (the schema says that much to anyone). Nothing else.
+    changes = [e for e in fuzz.bounded.log[start:] if e[0] in _CHANGES]
+    refused = Counter(status for _, _, status, _ in changes)
+    assert refused[401] >= 100, refused
+    for method, path, status, headers in changes:
+        if status == 405:
+            assert method not in headers["allow"].split(", "), (method, path, headers)
+            continue
+        assert status == 401, (method, path, status)
+        assert headers.get("www-authenticate") == "Bearer", (method, path, headers)
     fuzz.idle()
     assert snapshot(fuzz.studio.store) == before
 
 
 def test_fuzz_with_the_token_keeps_the_seeded_rows(fuzz: Fuzz) -> None:
-    fuzz.start()
+    fuzz.idle()
     seeded = fuzz.seeded
     before = snapshot(fuzz.studio.store)
-
-    def send(case: Any, mode: GenerationMode) -> bool:
-        if case.method.upper() == "DELETE":
-            demo_id = (case.path_parameters or {}).get("demo_id")
-            if demo_id in seeded["demos"]:
-                return False
-        if mode is GenerationMode.POSITIVE:
-            _bounded(case)
-        return True
-
-    sent, failures = _run_pass(fuzz, headers=AUTH, send=send)
-    print(_report("with the token", sent, failures))
-    assert not failures, _report("with the token", sent, failures)
-    assert sum(sent.values()) >= 300
+    report = _engine(fuzz, headers=AUTH)
+    print(report.text("with the token"))
+    assert not report.failures, report.text("with the token")
+    _assert_phases_ran(report)
+    assert report.statuses[200] + report.statuses[201] + report.statuses[202] >= 50, report.text(
+        "with the token: too few accepted"
+    )
     fuzz.idle()
     after = snapshot(fuzz.studio.store)
     for table, ids in seeded.items():
@@ -326,7 +449,6 @@ def test_fuzz_with_the_token_keeps_the_seeded_rows(fuzz: Fuzz) -> None:
 
 def test_the_schema_documents_every_error_answer(fuzz: Fuzz) -> None:
     """The error answers are in the schema (what the fuzzer checks statuses against)."""
-    fuzz.start()
     paths = fuzz.client.get("/openapi.json").json()["paths"]
     for path, ops in paths.items():
         for method, op in ops.items():

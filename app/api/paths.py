@@ -1,0 +1,40 @@
+"""Path parameters that leave a sibling route's word alone.
+
+``/api/demos/{demo_id}`` would also match ``/api/demos/synthesize``, so a GET
+there answered 422 ("demo_id: not an integer") instead of 405 with ``Allow:
+POST``. :func:`id_segment` gives a convertor that matches any one path segment
+except the named words: ``GET /api/demos/synthesize`` then finds only the POST
+route (405 with ``Allow``), while ``GET /api/demos/abc`` still reaches the route
+and gets the 422 that says ``demo_id`` is an integer. The OpenAPI path stays
+``/api/demos/{demo_id}``.
+"""
+
+from __future__ import annotations
+
+import re
+
+from starlette.convertors import Convertor, register_url_convertor
+
+__all__ = ["id_segment"]
+
+
+class _SegmentExcept(Convertor[str]):
+    """One path segment, any but the given words (the route validates the type)."""
+
+    def __init__(self, words: tuple[str, ...]) -> None:
+        alternatives = "|".join(re.escape(w) for w in words)
+        self.regex = f"(?!(?:{alternatives})(?:/|$))[^/]+"
+
+    def convert(self, value: str) -> str:
+        return value
+
+    def to_string(self, value: str) -> str:
+        return str(value)
+
+
+def id_segment(param: str, *words: str) -> str:
+    """``{param:CONVERTOR}``: the path parameter ``param``, matching any one segment
+    but ``words`` (the sibling routes' literal segments)."""
+    name = "segment_except_" + "_".join(words)
+    register_url_convertor(name, _SegmentExcept(words))
+    return f"{{{param}:{name}}}"
