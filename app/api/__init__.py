@@ -43,7 +43,7 @@ _ERRORS = {
     400: "malformed JSON body",
     401: "a change without the studio's bearer token (only when it has one)",
     404: "an id or session that does not exist",
-    409: "the studio's state forbids it now (recording, a run active...)",
+    409: "the studio's state forbids it now (recording, a run active, a model not ready...)",
     413: "body or demonstration too large (see GET /api/health: limits)",
     415: "a body type the operation does not read",
     422: "a value out of range or the wrong type",
@@ -51,6 +51,9 @@ _ERRORS = {
     503: "the studio is starting or stopping, or the store cannot be written",
 }
 _READ_ERRORS = (404, 422, 503)
+#: Reads that can also be refused for the row's state: the file of a demonstration
+#: still being recorded, of a model not ready (learning, failed, interrupted).
+_READ_CONFLICTS = ("/api/demos/{demo_id}/data", "/api/models/{model_id}/data")
 _JOB_PATHS = ("/api/models", "/api/demos/synthesize", "/api/runs", "/api/experiments/vibration")
 
 
@@ -63,6 +66,8 @@ def _document_errors(routers: tuple[APIRouter, ...]) -> None:
                 continue
             methods = route.methods or set()
             codes: tuple[int, ...] = _READ_ERRORS
+            if route.path_format in _READ_CONFLICTS:
+                codes += (409,)
             if methods - {"GET", "HEAD"}:
                 codes = (400, 401, 404, 409, 413, 422, 503)
                 if route.path == "/api/demos":

@@ -118,9 +118,7 @@ def get_demo(demo_id: int, st: StudioDep) -> dict[str, Any]:
     return st.store.demonstrations.info(demo_id)
 
 
-@router.delete(
-    f"/{_ID}", status_code=status.HTTP_204_NO_CONTENT, summary="Delete a demonstration"
-)
+@router.delete(f"/{_ID}", status_code=status.HTTP_204_NO_CONTENT, summary="Delete a demonstration")
 def delete_demo(demo_id: int, st: StudioDep) -> Response:
     """409 while it is being recorded. Models learned from it keep their own arrays."""
     demos.delete_demo(st, demo_id)
@@ -141,7 +139,10 @@ def export_demo(
 ) -> Response:
     """Arrays in SI units (t [s], position [m], orientation wxyz, force [N], torque [N m],
     handle [m], fixture [m], depth [m], latch 0/1) plus the metadata; re-import with
-    ``POST /api/demos`` (NPZ and JSON exactly, CSV to the printed digits)."""
+    ``POST /api/demos`` (NPZ and JSON exactly, CSV to the printed digits). 404 for an
+    unknown id, which includes a recording discarded at its stop (422
+    ``recording_too_short``: fewer than 2 samples, nothing kept); 409 while it is
+    still being recorded."""
     info, demo = st.store.demonstrations.get(demo_id)
     return _export(info, demo, format)
 

@@ -22,8 +22,9 @@ UPLOAD_PATHS = ("/api/demos",)
 class Guard:
     """Pure ASGI middleware: with a token, bearer auth on changes (401, checked first, so
     a request without the token learns nothing else; only a method the path has no
-    route for gets its 405 with ``Allow``, which the public schema says anyway), then the body size limits (413:
-    a declared ``Content-Length`` at once, a chunked body while it arrives). No CORS
+    route for gets its 405 with ``Allow``, which the public schema says anyway), then
+    the body size limits (413: a declared ``Content-Length`` at once, a chunked body
+    while it arrives). No CORS
     headers are ever added: browsers keep other origins' pages out. (Pure ASGI, not
     ``@app.middleware``: it adds microseconds, not a task per request, to the 50 Hz
     state polls.)"""

@@ -18,12 +18,10 @@ from starlette.convertors import Convertor, register_url_convertor
 __all__ = ["id_segment"]
 
 
-class _SegmentExcept(Convertor[str]):
-    """One path segment, any but the given words (the route validates the type)."""
+class _Segment(Convertor[str]):
+    """One path segment (the route validates the type); subclasses leave out words."""
 
-    def __init__(self, words: tuple[str, ...]) -> None:
-        alternatives = "|".join(re.escape(w) for w in words)
-        self.regex = f"(?!(?:{alternatives})(?:/|$))[^/]+"
+    regex = "[^/]+"
 
     def convert(self, value: str) -> str:
         return value
@@ -34,7 +32,9 @@ class _SegmentExcept(Convertor[str]):
 
 def id_segment(param: str, *words: str) -> str:
     """``{param:CONVERTOR}``: the path parameter ``param``, matching any one segment
-    but ``words`` (the sibling routes' literal segments)."""
+    but ``words`` alone (the sibling routes' literal segments)."""
     name = "segment_except_" + "_".join(words)
-    register_url_convertor(name, _SegmentExcept(words))
+    alternatives = "|".join(re.escape(w) for w in words)
+    regex = f"(?!(?:{alternatives})\\Z)[^/]+"
+    register_url_convertor(name, type(name, (_Segment,), {"regex": regex})())
     return f"{{{param}:{name}}}"

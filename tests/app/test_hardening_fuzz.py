@@ -123,9 +123,7 @@ class Bounded:
 
 
 def _authorised(scope: dict[str, Any]) -> bool:
-    return dict(scope.get("headers") or ()).get(b"authorization") == AUTH[
-        "Authorization"
-    ].encode()
+    return dict(scope.get("headers") or ()).get(b"authorization") == AUTH["Authorization"].encode()
 
 
 async def _conflict(send: Any, detail: str) -> None:
@@ -371,7 +369,9 @@ class Report:
 
 def _engine(fz: Fuzz, headers: dict[str, str]) -> Report:
     """One ``st run``: probing, then the coverage, fuzzing and stateful phases."""
-    schema = schemathesis.openapi.from_asgi("/openapi.json", fz.bounded, config=_config(fz, headers))
+    schema = schemathesis.openapi.from_asgi(
+        "/openapi.json", fz.bounded, config=_config(fz, headers)
+    )
     report = Report()
     start = len(fz.bounded.log)
     for event in engine_for(schema).execute():
