@@ -398,6 +398,7 @@ def _engine(fz: Fuzz, headers: dict[str, str]) -> Report:
 def _assert_phases_ran(report: Report) -> None:
     for phase in PHASES:
         assert report.cases[phase] > 0, report.text(f"phase {phase} sent nothing")
+    assert sum(report.cases.values()) >= 1000, report.text("too few cases")
 
 
 def test_fuzz_without_the_token_changes_nothing(fuzz: Fuzz) -> None:
