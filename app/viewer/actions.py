@@ -30,6 +30,7 @@ from app.services.studio import Studio
 from app.store import SAMPLE_SESSION
 from app.viewer import text as gui_text
 from app.viewer.overlays import Overlays
+from app.viewer.preview import ReferencePreview
 
 log = logging.getLogger("lfd_studio.gui")
 
@@ -77,8 +78,15 @@ class _Tracked:
 class StudioActions:
     """The panel's actions on one studio (see the module doc)."""
 
-    def __init__(self, st: Studio, overlays: Overlays, notify_all: NotifyAll) -> None:
+    def __init__(
+        self,
+        st: Studio,
+        overlays: Overlays,
+        notify_all: NotifyAll,
+        preview: ReferencePreview | None = None,
+    ) -> None:
         self.st, self.overlays, self._notify_all = st, overlays, notify_all
+        self.preview = preview
         self.state = ViewState()
         self._lock = threading.Lock()
         self._learn = _Tracked()
@@ -117,14 +125,15 @@ class StudioActions:
         self.state.demos_mode = mode
         if mode == "aligned":
             model_id = self._need_model()
-            _, arrays = self.st.store.models.load(model_id)
+            info, arrays = self.st.store.models.load(model_id)
             paths = list(np.asarray(arrays["aligned_position"]))
+            ids = [int(i) for i in info.get("demo_ids") or range(1, len(paths) + 1)]
         else:
             ids = [int(d["id"]) for d in self.state.demos if not d["recording"]]
             paths = demos.paths(self.st, ids)
         if not paths:
             raise Unprocessable(f"session {self.state.session!r} has no demonstrations to show")
-        self.overlays.show_demos(paths)
+        self.overlays.show_demos(paths, ids if len(ids) == len(paths) else None)
         return len(paths)
 
     def hide_demos(self) -> None:
@@ -157,10 +166,19 @@ class StudioActions:
         self.state.model_id = model_id
 
     def show_reference(self) -> int:
-        """Draw the selected model's tube and expected force; returns the ellipsoids."""
+        """Draw the selected model's tube and expected force, and put the preview plug at
+        its start; returns the ellipsoids."""
         _, model = models.load_model(self.st, self._need_model())
         self.overlays.show_reference(model.position, model.position_cov, model.force)
+        if self.preview is not None:
+            self.preview.show(model.t, model.position, self.st.sim.snapshot().state.tcp_quat)
         return self.overlays.counts.get("tube", 0)
+
+    def hide_reference(self) -> None:
+        """Remove the tube, its centre line and expected force, and the preview plug."""
+        self.overlays.hide("tube", "reference", "expected_force")
+        if self.preview is not None:
+            self.preview.hide()
 
     def force_field(self) -> None:
         """Compute the selected model's field on a grid slice and its dry-run verdict in

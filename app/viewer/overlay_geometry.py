@@ -13,9 +13,12 @@ import numpy as np
 
 __all__ = [
     "DEMO_PALETTE",
+    "FORCE_RAMP",
     "LEVEL_COLORS",
     "arrow_points",
     "decimate",
+    "force_colors",
+    "hex_color",
     "ellipsoid_poses",
     "matrix_to_wxyz",
     "polyline_segments",
@@ -44,6 +47,28 @@ DEMO_PALETTE = np.array(
     ],
     dtype=np.uint8,
 )
+
+
+#: The tube's colour ramp for the expected force's magnitude, low to high: blue, cyan,
+#: yellow, red (saturated, so the tube stands out from the grey cell).
+FORCE_RAMP = np.array([(30, 80, 235), (0, 200, 220), (245, 205, 0), (230, 30, 30)], np.uint8)
+
+
+def force_colors(magnitude: np.ndarray, top: float) -> np.ndarray:
+    """Colours (n, 3) uint8 of magnitudes (n,) [N] on :data:`FORCE_RAMP` from 0 to
+    ``top`` [N] (clamped; ``top`` <= 0 gives the ramp's first colour)."""
+    m = np.asarray(magnitude, dtype=float).reshape(-1)
+    x = np.clip(m / top, 0.0, 1.0) if top > 0 else np.zeros_like(m)
+    stops = np.linspace(0.0, 1.0, len(FORCE_RAMP))
+    ramp = FORCE_RAMP.astype(float)
+    out = np.stack([np.interp(x, stops, ramp[:, k]) for k in range(3)], axis=1)
+    return out.round().astype(np.uint8)
+
+
+def hex_color(rgb: np.ndarray | tuple[int, int, int]) -> str:
+    """``#rrggbb`` of an RGB triple (0-255)."""
+    r, g, b = (int(v) for v in np.asarray(rgb).reshape(3))
+    return f"#{r:02x}{g:02x}{b:02x}"
 
 
 def decimate(n: int, at_most: int) -> np.ndarray:

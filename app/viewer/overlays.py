@@ -6,8 +6,11 @@ from the TCP to the haptic target (updated from snapshots, at most at the
 view loop's 30 Hz and only when they changed), and the learned and recorded
 data on demand: the covariance tube (one batched-mesh node of ellipsoids),
 the reference centre line, the expected-force arrows along it, the
-demonstration lines (one line-segments node, one colour per demonstration)
-and the force-field arrows. Many samples are always one batched node, never
+demonstration lines (one line-segments node, one colour per demonstration, a
+label with its id at its middle) and the force-field arrows. The tube's
+ellipsoids are coloured by the expected force's magnitude on
+:data:`~app.viewer.overlay_geometry.FORCE_RAMP`; :meth:`Overlays.legend_html`
+is the panel's key to those colours. Many samples are always one batched node, never
 one node per sample. Frames and units: base frame, m, N.
 
 :attr:`Overlays.counts` says what is shown (the GUI prints it, the browser
@@ -22,16 +25,20 @@ import numpy as np
 import viser
 
 from app.viewer.overlay_geometry import (
+    DEMO_PALETTE,
+    FORCE_RAMP,
     LEVEL_COLORS,
     arrow_points,
     decimate,
     ellipsoid_poses,
+    force_colors,
+    hex_color,
     polyline_segments,
     unit_sphere,
 )
 from sim.feedback import LEVELS, ForceFeedback, force_levels
 
-__all__ = ["FORCE_M_PER_N", "TUBE_MAX", "Overlays"]
+__all__ = ["FORCE_M_PER_N", "PATH_OVERLAYS", "TUBE_MAX", "Overlays"]
 
 #: Length of the live force arrow per newton [m/N], and its cap [m].
 FORCE_M_PER_N = 0.004
@@ -41,12 +48,15 @@ FORCE_HIDE_N = 0.1
 #: Most ellipsoids in the tube, and most expected-force arrows along the reference.
 TUBE_MAX = 150
 EXPECTED_MAX = 30
-#: Tube semi-axes in standard deviations.
+#: Tube semi-axes in standard deviations, and its opacity.
 TUBE_SIGMAS = 2.0
+TUBE_OPACITY = 0.5
+#: The overlays that run along the plug's path (the arm hides them when solid).
+PATH_OVERLAYS = ("tube", "demos", "field")
 _ROOT = "/overlays"
 _SPRING_COLOR = (200, 60, 200)
 _CONNECTOR_COLOR = (120, 120, 120)
-_TUBE_COLOR = (40, 120, 230)
+_LINE_COLOR = (50, 50, 60)
 _EXPECTED_COLOR = (255, 140, 0)
 
 
@@ -93,6 +103,11 @@ class Overlays:
         #: Live feedback frames actually sent (changed since the previous one).
         self.feedback_frames = 0
         self.force_text = "force arrow: hidden (< 0.1 N)"
+        #: The tube ramp's top [N] and the ids of the demonstrations drawn (legend).
+        self.force_top = 0.0
+        self.demo_ids: list[int] = []
+        #: Increases whenever what is drawn changes (the panels redraw their legend).
+        self.version = 0
 
     # -- live feedback ------------------------------------------------------------------
 
@@ -137,6 +152,9 @@ class Overlays:
     def show_reference(self, position: np.ndarray, cov: np.ndarray, force: np.ndarray) -> None:
         """The covariance tube, centre line and expected-force arrows of a reference.
 
+        The ellipsoids are coloured by the expected force's magnitude, from 0 N (blue)
+        to the reference's largest (red).
+
         Args:
             position: (n, 3) reference TCP positions [m].
             cov: (n, 3, 3) their covariances [m^2]; the tube shows 2-sigma ellipsoids.
@@ -146,11 +164,14 @@ class Overlays:
         wxyz, scales = ellipsoid_poses(cov[idx], sigmas=TUBE_SIGMAS)
         verts, faces = self._sphere
         line, line_colors = polyline_segments(
-            [position], colors=np.array([_TUBE_COLOR], np.uint8), at_most=400
+            [position], colors=np.array([_LINE_COLOR], np.uint8), at_most=400
         )
         ex = decimate(position.shape[0], EXPECTED_MAX)
         arrows = arrow_points(position[ex], force[ex], m_per_unit=0.002, max_length=0.03)
         keep = np.linalg.norm(arrows[:, 1] - arrows[:, 0], axis=1) >= 2e-4
+        magnitude = np.linalg.norm(np.asarray(force, float).reshape(-1, 3), axis=1)
+        top = max(1.0, float(np.ceil(magnitude.max()))) if magnitude.size else 1.0
+        colors = force_colors(magnitude[idx], top)
         scene = self.server.scene
         with self._lock, self.server.atomic():
             self._put(
@@ -162,8 +183,8 @@ class Overlays:
                     batched_wxyzs=wxyz,
                     batched_positions=position[idx],
                     batched_scales=scales,
-                    batched_colors=_TUBE_COLOR,
-                    opacity=0.3,
+                    batched_colors=colors,
+                    opacity=TUBE_OPACITY,
                     cast_shadow=False,
                     receive_shadow=False,
                     lod="off",
@@ -190,20 +211,42 @@ class Overlays:
                 ),
                 int(keep.sum()),
             )
+            self.force_top = top
 
     # -- demonstrations and the force field -------------------------------------------------
 
-    def show_demos(self, paths: list[np.ndarray]) -> None:
-        """Polylines (each (n_i, 3) [m]), one colour each, as one line-segments node."""
+    def show_demos(self, paths: list[np.ndarray], ids: list[int] | None = None) -> None:
+        """Polylines (each (n_i, 3) [m]), one colour each (:data:`DEMO_PALETTE`, in
+        order), as one line-segments node; each labelled "demo <id>" at its middle
+        (``ids``: one per path, default 1, 2, ...)."""
+        ids = list(range(1, len(paths) + 1)) if ids is None else [int(i) for i in ids]
+        if len(ids) != len(paths):
+            raise ValueError(f"{len(paths)} paths but {len(ids)} ids")
         points, colors = polyline_segments(paths)
-        with self._lock:
+        scene = self.server.scene
+        with self._lock, self.server.atomic():
+            self._drop("demo_labels")
             if points.shape[0] == 0:
                 self._drop("demos")
+                self.demo_ids = []
                 return
-            node = self.server.scene.add_line_segments(
-                f"{_ROOT}/demos", points, colors, thickness=2.0, thickness_units="screen"
+            node = scene.add_line_segments(
+                f"{_ROOT}/demos", points, colors, thickness=2.5, thickness_units="screen"
             )
             self._put("demos", node, len(paths))
+            labels = scene.add_frame(f"{_ROOT}/demo_labels", show_axes=False)
+            for k, (path, demo_id) in enumerate(zip(paths, ids, strict=True)):
+                p = np.asarray(path, float).reshape(-1, 3)
+                if p.shape[0] == 0:
+                    continue
+                scene.add_label(
+                    f"{_ROOT}/demo_labels/demo_{demo_id}",
+                    f"demo {demo_id}",
+                    position=p[(p.shape[0] * (k + 1)) // (len(paths) + 1)],
+                    font_screen_scale=0.8,
+                )
+            self._nodes["demo_labels"] = labels
+            self.demo_ids = ids
 
     def show_field(self, points: np.ndarray, vectors: np.ndarray) -> None:
         """Field arrows from ``points`` (n, 3) [m] along ``vectors`` (n, 3) [N], coloured
@@ -228,6 +271,42 @@ class Overlays:
         with self._lock:
             for name in names:
                 self._drop(name)
+                if name == "demos":
+                    self._drop("demo_labels")
+                    self.demo_ids = []
+
+    @property
+    def along_path(self) -> bool:
+        """Whether an overlay along the plug's path is drawn (tube, demos, field)."""
+        return any(name in self.counts for name in PATH_OVERLAYS)
+
+    def legend_html(self) -> str:
+        """The key to the colours drawn (HTML for the panel): the tube's force ramp
+        with its range, each demonstration's colour and id, the field's levels."""
+        rows: list[str] = []
+        if "tube" in self.counts:
+            stops = ", ".join(hex_color(c) for c in FORCE_RAMP)
+            rows.append(
+                "<div>tube: expected |F| "
+                f'<span style="display:inline-block;width:90px;height:9px;'
+                f'vertical-align:middle;background:linear-gradient(90deg,{stops})"></span>'
+                f" 0 – {self.force_top:g} N</div>"
+            )
+        if self.demo_ids:
+            chips = " ".join(
+                f'<span style="color:{hex_color(DEMO_PALETTE[k % len(DEMO_PALETTE)])}">■ {i}</span>'
+                for k, i in enumerate(self.demo_ids)
+            )
+            rows.append(f"<div>demos: {chips}</div>")
+        if "field" in self.counts:
+            chips = " ".join(
+                f'<span style="color:{hex_color(c)}">■ {name}</span>'
+                for name, c in LEVEL_COLORS.items()
+            )
+            rows.append(f"<div>field: {chips}</div>")
+        if not rows:
+            return '<div style="font-size:12px;opacity:.7">legend: nothing drawn</div>'
+        return '<div style="font-size:12px;line-height:1.6">' + "".join(rows) + "</div>"
 
     def describe(self) -> str:
         """One line saying what is drawn, e.g. ``force arrow: 2.1 N ok · tube: 150
@@ -247,10 +326,12 @@ class Overlays:
         # Adding a node under an existing name replaces it in viser: keep the new handle.
         self._nodes[name] = node
         self.counts[name] = count
+        self.version += 1
 
     def _drop(self, name: str) -> None:
         node = self._nodes.pop(name, None)
-        self.counts.pop(name, None)
+        if self.counts.pop(name, None) is not None:
+            self.version += 1
         remove = getattr(node, "remove", None)
         if remove is not None:
             remove()

@@ -1,4 +1,4 @@
-"""One browser's viser panel: control, teaching, demonstrations, learning, execution.
+"""One browser's viser panel: control, view, teaching, demonstrations, learning, execution.
 
 Each connected client gets its own :class:`ClientPanel` (``client.gui``), so
 the holder of control sees it enabled while the others see it disabled with a
@@ -6,6 +6,9 @@ label naming the holder. The widgets call :class:`~app.viewer.actions.StudioActi
 (clicks from a client without control are refused with a notice) and are
 redrawn by the view loop from the latest snapshot and the shared
 :class:`~app.viewer.actions.ViewState`; every redraw sends only what changed.
+The *View* folder (camera presets, the arm's look, the colour legend) and the
+reference preview's time slider call :class:`~app.viewer.display.Display`;
+camera presets move only this browser's camera and need no control.
 """
 
 from __future__ import annotations
@@ -21,7 +24,9 @@ import viser.uplot
 from app.errors import Unprocessable
 from app.viewer import text as gui_text
 from app.viewer.actions import StudioActions
+from app.viewer.camera import PRESETS
 from app.viewer.control import ControlLock, viewer_name
+from app.viewer.display import ARM_CHOICES, Display
 
 log = logging.getLogger("lfd_studio.gui")
 
@@ -30,6 +35,10 @@ __all__ = ["ClientPanel"]
 #: notify(client_id, title, body, colour)
 Notify = Callable[[int, str, str, str], None]
 _NONE = "—"
+#: The camera buttons' labels, one per :data:`~app.viewer.camera.PRESETS` entry.
+CAMERA_LABELS: dict[str, str] = dict(
+    zip(("Overview", "Jack close-up", "Follow plug"), PRESETS, strict=True)
+)
 
 
 def _error_text(exc: BaseException) -> str:
@@ -54,9 +63,14 @@ class ClientPanel:
         actions: StudioActions,
         control: ControlLock,
         notify: Notify,
+        display: Display,
     ) -> None:
         self.cid = client.client_id
+        self.client = client
         self._actions, self._control, self._notify = actions, control, notify
+        self._display = display
+        #: This browser's camera follows the plug.
+        self.following = False
         self._sent: dict[tuple[int, str], Any] = {}
         self._controls: list[Any] = []
         gui = client.gui
@@ -64,6 +78,7 @@ class ClientPanel:
             self.control_md = gui.add_markdown(control.label(self.cid))
             self.take = gui.add_button("Take control", icon=viser.Icon.HAND_GRAB)
             self.give = gui.add_button("Release control", icon=viser.Icon.HAND_STOP)
+        self._build_view(gui)
         self._build_teach(gui)
         self._build_demos(gui)
         self._build_learn(gui)
@@ -76,6 +91,13 @@ class ClientPanel:
     def _c(self, handle: Any) -> Any:
         self._controls.append(handle)
         return handle
+
+    def _build_view(self, gui: Any) -> None:
+        with gui.add_folder("View"):
+            self.cameras = gui.add_button_group("Camera", tuple(CAMERA_LABELS))
+            self.arm = self._c(gui.add_dropdown("Arm", ARM_CHOICES, initial_value="auto"))
+            self.arm_md = gui.add_markdown("arm: solid")
+            self.legend = gui.add_html(self._display.overlays.legend_html())
 
     def _build_teach(self, gui: Any) -> None:
         st = self._actions.state
@@ -128,7 +150,12 @@ class ClientPanel:
             self.progress = gui.add_progress_bar(0.0, color="blue")
             self.learn_md = gui.add_markdown(self._actions.state.learn_text)
             self.model = self._c(gui.add_dropdown("Model", [_NONE]))
+            self.show_ref = self._c(gui.add_button("Show tube", icon=viser.Icon.EYE))
+            self.hide_ref = self._c(gui.add_button("Hide tube", icon=viser.Icon.EYE_OFF))
             self.playback = self._c(gui.add_button("Playback", icon=viser.Icon.PLAYER_PLAY))
+            self.scrub = self._c(gui.add_slider("Reference t [s]", 0.0, 1.0, 0.01, 0.0))
+            self.animate = self._c(gui.add_checkbox("Animate preview plug", False))
+            self.preview_md = gui.add_markdown(self._display.preview_line())
             self.field = self._c(gui.add_button("Force field", icon=viser.Icon.ARROWS_MAXIMIZE))
             self.field_md = gui.add_markdown(self._actions.state.field_text)
 
@@ -155,6 +182,8 @@ class ClientPanel:
         self._click(self.show, lambda: a.show_demos(self.demo_mode.value))
         self._click(self.hide, a.hide_demos)
         self._click(self.learn, a.learn)
+        self._click(self.show_ref, a.show_reference)
+        self._click(self.hide_ref, a.hide_reference)
         self._click(self.playback, a.playback)
         self._click(self.field, a.force_field)
         self._click(
@@ -165,6 +194,17 @@ class ClientPanel:
         self._changed(self.scale, lambda: a.set_scale(float(self.scale.value)))
         self._changed(self.session, self._pick_session)
         self._changed(self.model, lambda: a.select_model(self._picked(self.model)))
+        d = self._display
+        self.cameras.on_click(lambda e: self._camera(str(e.target.value)))
+        self._changed(self.arm, lambda: d.set_arm(str(self.arm.value)))
+        self._changed(self.scrub, lambda: d.scrub(float(self.scrub.value)))
+        self._changed(self.animate, lambda: d.animate(bool(self.animate.value)))
+
+    def _camera(self, label: str) -> None:
+        name = CAMERA_LABELS[label]
+        self.following = name == "follow"
+        plug = self._actions.st.sim.snapshot().state.tcp_position
+        self._run(lambda: self._display.camera(self.client, name, plug))
 
     def _give(self) -> None:
         self._control.release(self.cid)
@@ -253,7 +293,19 @@ class ClientPanel:
         self._set(self.field_md, "content", st.field_text)
         self._set(self.run_md, "content", st.run_text)
         self._set(self.scene_md, "content", f"Scene: {scene_text}")
+        self._view()
         self._lists(st)
+
+    def _view(self) -> None:
+        d = self._display
+        self._set(self.arm, "value", d.arm_choice)
+        self._set(self.arm_md, "content", f"arm: {d.arm}")
+        self._set(self.legend, "content", d.overlays.legend_html())
+        if d.preview.shown:
+            self._set(self.scrub, "max", round(max(0.01, d.preview.duration), 2))
+            self._set(self.scrub, "value", round(d.preview.at, 2))
+        self._set(self.animate, "value", d.preview.playing)
+        self._set(self.preview_md, "content", d.preview_line())
 
     def _lists(self, st: Any) -> None:
         sessions = tuple(st.sessions or [st.session])

@@ -2,7 +2,10 @@
 
 :class:`StudioScene` builds the cell's geometry once with mjviser's
 ``ViserMujocoScene`` (camera tracking off: the cell is fixed in the room) and
-sets a starting camera that looks at the jack. The simulation thread calls
+sets the starting camera to the overview preset (:mod:`app.viewer.camera`: the
+arm, the jack and the taught path at once). The arm can be drawn solid,
+translucent or not at all (:class:`~app.viewer.ghost.GhostArm`, set with
+:meth:`StudioScene.set_arm`; applied and moved by the scene's thread). The simulation thread calls
 :meth:`StudioScene.offer` at 30 Hz, which only copies the body poses (a few
 microseconds); the scene's own thread then pushes the newest poses with
 ``update_from_mjdata`` from its private ``MjData`` copy (superseded frames are
@@ -25,6 +28,14 @@ import numpy as np
 import viser
 
 from app.live import Timings
+from app.viewer.camera import (
+    CAMERA_DIRECTION,
+    CAMERA_DISTANCE,
+    CAMERA_FOV_DEG,
+    camera_pose,
+    preset,
+)
+from app.viewer.ghost import ARM_MODES, GhostArm
 
 log = logging.getLogger("lfd_studio.scene")
 
@@ -36,26 +47,6 @@ __all__ = [
     "camera_pose",
     "start_viser",
 ]
-
-
-#: Starting camera: distance from the point it looks at [m], direction from that point
-#: (base frame, unnormalised), vertical FOV. In front of the jack on the latch's (+y) side
-#: and only ~13 degrees above the plug: from higher up, the hand (16 cm wide, its
-#: underside just above the plug's boot) hides the plug.
-CAMERA_DISTANCE = 0.25
-CAMERA_DIRECTION = (0.75, 0.45, 0.2)
-CAMERA_FOV_DEG = 50.0
-#: The camera looks this far above the jack's mouth [m] (between the mouth and the
-#: plug at its home pose 60 mm above it).
-CAMERA_LIFT = 0.03
-
-
-def camera_pose(focus: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Starting camera for a jack mouth at ``focus`` (3,) [m]: (look_at, position), each
-    (3,) [m] in the base frame, framing the plug and the jack ~0.25 m away."""
-    look_at = np.asarray(focus, dtype=float) + np.array([0.0, 0.0, CAMERA_LIFT])
-    direction = np.asarray(CAMERA_DIRECTION, dtype=float)
-    return look_at, look_at + CAMERA_DISTANCE * direction / np.linalg.norm(direction)
 
 
 def start_viser(host: str, port: int) -> viser.ViserServer:
@@ -85,6 +76,8 @@ class StudioScene:
         from mjviser import ViserMujocoScene
 
         self.server = server
+        self.ghost = GhostArm(server, model)  # before mjviser: its frames parent the arm
+        self._arm = self.ghost.mode
         self._scene = ViserMujocoScene(server, model, num_envs=1)
         self._scene.camera_tracking_enabled = False
         self._scene.site_groups_visible = [False] * 6  # sites are markers, not parts
@@ -92,10 +85,12 @@ class StudioScene:
         if lite:
             server.scene.configure_environment_map(None)
             server.scene.configure_default_lights(True, cast_shadow=False)
-        look_at, position = camera_pose(np.zeros(3) if focus is None else focus)
-        server.initial_camera.fov = np.deg2rad(CAMERA_FOV_DEG)
-        server.initial_camera.look_at = look_at
-        server.initial_camera.position = position
+        self.focus = np.zeros(3) if focus is None else np.asarray(focus, dtype=float)
+        start = preset("overview", self.focus)
+        server.initial_camera.fov = np.deg2rad(start.fov_deg)
+        server.initial_camera.look_at = start.look_at
+        server.initial_camera.position = start.position
+        server.initial_camera.up = start.up
         self._data = mujoco.MjData(model)  # this thread's copy, the one mjviser reads
         self._pending: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None
         self._cond = threading.Condition()
@@ -130,12 +125,30 @@ class StudioScene:
             d.xpos[:], d.xmat[:], d.qpos[:], d.time = xpos, xmat, qpos, t
             t0, c0 = time.perf_counter(), time.thread_time()
             try:
+                self.ghost.set_mode(self._arm, d)
                 self._scene.update_from_mjdata(d)
+                self.ghost.update(d)
             except Exception:  # noqa: BLE001 - a view problem must not end the view
                 log.exception("scene update failed")
             self.update_time.add(time.thread_time() - c0)
             self.update_wall.add(time.perf_counter() - t0)
             self.frames += 1
+
+    def set_arm(self, mode: str) -> None:
+        """Draw the arm ``mode``: "solid", "ghost" (translucent) or "hidden" (from the
+        next frame, at most 1/30 s later).
+
+        Raises:
+            ValueError: an unknown mode.
+        """
+        if mode not in ARM_MODES:
+            raise ValueError(f"unknown arm mode {mode!r}; allowed: {', '.join(ARM_MODES)}")
+        self._arm = mode
+
+    @property
+    def arm(self) -> str:
+        """The arm's look requested last (:meth:`set_arm`)."""
+        return self._arm
 
     def stop(self) -> None:
         """Stop the push thread (the viser server is stopped by its owner)."""

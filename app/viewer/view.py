@@ -3,15 +3,18 @@
 :class:`StudioGui` is created by the FastAPI lifespan next to the scene
 (:mod:`app.viewer.scene`) and stopped before it. It gives every browser that
 connects a gizmo (:mod:`app.viewer.gizmo`) and a panel (:mod:`app.viewer.panel`),
-hands control to the first one while nobody holds it (:mod:`app.viewer.control`), and
-runs the *view loop*: a thread that reads :meth:`SimThread.snapshot` at 30 Hz
-(never called by, and never slowing, the simulation thread) and
+hands control to the first one while nobody holds it (:mod:`app.viewer.control`),
+collapses the panel of the studio page's embedded view
+(:func:`~app.viewer.display.is_embedded`), and runs the *view loop*: a thread that
+reads :meth:`SimThread.snapshot` at 30 Hz (never called by, and never slowing, the
+simulation thread) and
 
 * every frame: moves the force arrow and the spring line (:mod:`app.viewer.overlays`),
   lets idle gizmos follow the TCP, samples the force for the plot, and warns
-  every browser when the force reaches the limit;
-* at 10 Hz: advances the background work (:meth:`StudioActions.poll`) and
-  redraws the panels' text;
+  every browser when the force reaches the limit; moves the cameras that follow
+  the plug and the animated preview plug (:mod:`app.viewer.display`);
+* at 10 Hz: advances the background work (:meth:`StudioActions.poll`), applies
+  the arm's look and redraws the panels' text;
 * at 5 Hz: sends the Fx/Fy/Fz plot of the last 10 s;
 * at 1 Hz: re-reads the store's lists (sessions, demonstrations, models).
 """
@@ -30,11 +33,13 @@ import viser
 from app.live import Timings
 from app.services.studio import Studio
 from app.viewer.actions import StudioActions
+from app.viewer.camera import CAMERA_DIRECTION
 from app.viewer.control import ControlLock
+from app.viewer.display import Display, is_embedded
 from app.viewer.gizmo import HapticGizmos
 from app.viewer.overlays import Overlays
 from app.viewer.panel import ClientPanel
-from app.viewer.scene import CAMERA_DIRECTION
+from app.viewer.preview import ReferencePreview, plug_mesh
 from sim.feedback import FeedbackThresholds
 
 log = logging.getLogger("lfd_studio.gui")
@@ -71,7 +76,10 @@ class StudioGui:
         self.control = ControlLock()
         self.overlays = Overlays(server, force_offset=force_offset())
         self.gizmos = HapticGizmos(st.sim, self.control, self.notify)
-        self.actions = StudioActions(st, self.overlays, self.notify_all)
+        cell = st.sim.cell
+        self.preview = ReferencePreview(server, plug_mesh(cell.model, cell.tcp_site))
+        self.display = Display(st.scene, self.overlays, self.preview, cell.mouth_home)
+        self.actions = StudioActions(st, self.overlays, self.notify_all, self.preview)
         self._panels: dict[int, ClientPanel] = {}
         self._plot: deque[tuple[float, float, float, float]] = deque(
             maxlen=int(PLOT_SECONDS * VIEW_HZ)
@@ -91,7 +99,11 @@ class StudioGui:
     def _connect(self, client: viser.ClientHandle) -> None:
         cid = client.client_id
         self.control.take(cid)  # the first browser drives while nobody else does
-        self._panels[cid] = ClientPanel(client, self.actions, self.control, self.notify)
+        if is_embedded(self.server, client):  # the page's view: the 3-D view first
+            client.gui.main_panel.minimize()
+        self._panels[cid] = ClientPanel(
+            client, self.actions, self.control, self.notify, self.display
+        )
         self.gizmos.attach(client, self.st.sim.snapshot().state.tcp_position)
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
@@ -136,6 +148,10 @@ class StudioGui:
         s, fb = snap.state, snap.feedback
         self.overlays.update_feedback(s.tcp_position, s.target, fb)
         self.gizmos.follow(s.tcp_position)
+        self.preview.advance(1.0 / VIEW_HZ)
+        for panel in list(self._panels.values()):
+            if panel.following:
+                self.display.follow(panel.client, s.tcp_position)
         f = fb.force
         self._plot.append((snap.sim_clock, float(f[0]), float(f[1]), float(f[2])))
         self._warn(fb.magnitude, fb.warning)
@@ -144,6 +160,7 @@ class StudioGui:
             self.actions.refresh_lists()
         if n % 3 == 0:
             self.actions.poll()
+            self.display.sync()
             text = self.overlays.describe()
             for panel in list(self._panels.values()):
                 panel.refresh(snap, self.gizmos.last_drag, text)
