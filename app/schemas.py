@@ -313,6 +313,11 @@ class RunIn(Body):
         le=200.0,
         description="safety stop above this force [N], 1 to 200 (default 25)",
     )
+    keep_disturbance: bool = Field(
+        False,
+        description="a real-time run only: keep the fixture's vibration going after the run "
+        "ends (default: it stops at its next zero crossing; POST /api/fixture/stop later)",
+    )
 
 
 class RunOut(Out):
@@ -345,3 +350,19 @@ class VibrationIn(Body):
     amplitude_mm: Finite = Field(
         1.0, gt=AMPLITUDE_MM[0], le=AMPLITUDE_MM[1], description="amplitude [mm], in (0, 5]"
     )
+
+
+# -- the live fixture (issue 14: the viewer and page helper) ------------------------------
+
+
+class FixtureOut(Out):
+    kind: Literal["none", "vibration", "shift"] = Field(description="the fixture's disturbance")
+    amplitude_mm: float = Field(description="vibration amplitude [mm]")
+    frequency_hz: float = Field(description="vibration frequency [Hz]")
+    shift_mm: float = Field(description="shift step [mm]")
+    moving: bool = Field(description="the fixture moves now (a vibration, or a shift under way)")
+    stops_at: float | None = Field(
+        description="cell time [s] the vibration stops at (its next zero crossing), when asked"
+    )
+    kept: bool = Field(description="a run that ended kept it going (keep_disturbance)")
+    offset_mm: float = Field(description="the fixture's offset from home along Y [mm]")

@@ -15,6 +15,7 @@ from fastapi.routing import APIRoute
 from app.api import (
     demos,
     experiments,
+    fixture,
     jobs,
     models,
     recordings,
@@ -28,6 +29,7 @@ ROUTERS: tuple[APIRouter, ...] = (
     system.router,
     sessions.router,
     teach.router,
+    fixture.router,
     recordings.router,
     demos.router,
     models.router,

@@ -16,6 +16,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from app.errors import Conflict
+from app.live.fixture import fixture_info, rest_time
 from app.live.snapshot import MoveResult, Timings
 from sim.cell import Cell, CellState
 from sim.demonstration import Demonstration
@@ -51,6 +52,7 @@ class LiveRun:
     run_id: int
     session: RunSession
     listener: RunListener
+    keep_disturbance: bool = False
     sent_events: int = 0
     ticks: int = 0
 
@@ -73,6 +75,10 @@ class LiveCommands:
     _tick: int
     _run: LiveRun | None
     _recording: LiveRecording | None
+    #: Cell time the fixture's vibration stops at (requested), and whether a run that
+    #: ended kept its disturbance going (``keep_disturbance``).
+    _stop_at: float | None
+    _kept: bool
     #: ``call(fn)`` runs ``fn()`` in the simulation thread (:meth:`SimThread.call`).
     call: Callable[[Callable[[], Any]], Any]
 
@@ -139,6 +145,7 @@ class LiveCommands:
             self._no_run("a reset")
             self._no_recording("stop the recording", "before resetting the cell")
             self.haptic.release()
+            self._stop_at, self._kept = None, False
             return self.cell.reset()
 
         return self.call(do)
@@ -220,18 +227,52 @@ class LiveCommands:
         config: ExecutionConfig,
         disturbance: Disturbance,
         listener: RunListener,
+        *,
+        keep_disturbance: bool = False,
     ) -> None:
         """Begin executing ``reference`` in the live cell (the cell is reset first);
-        the run advances one tick per loop pass, in real time."""
+        the run advances one tick per loop pass, in real time. When it ends, its
+        disturbance stops (a vibration at its next zero crossing) unless
+        ``keep_disturbance``."""
 
         def do() -> None:
             self._no_run("another run")
             self._no_recording("stop the recording", "before executing a run")
             self.haptic.release()
             session = Executor(self.cell, reference, config).start(disturbance)
-            self._run = LiveRun(run_id, session, listener)
+            self._stop_at, self._kept = None, False
+            self._run = LiveRun(run_id, session, listener, keep_disturbance)
 
         self.call(do)
+
+    # -- the fixture ---------------------------------------------------------------------
+
+    def stop_disturbance(self) -> dict[str, Any]:
+        """Stop the fixture's vibration at its next zero crossing (at most half a period
+        from now; refused during a run, which owns its disturbance). A shift, or no
+        disturbance, has nothing to stop. Returns the fixture's state
+        (:func:`~app.live.fixture.fixture_info`)."""
+
+        def do() -> dict[str, Any]:
+            self._no_run("stopping the fixture's disturbance")
+            self._request_rest()
+            return self._fixture()
+
+        return self.call(do)
+
+    def _request_rest(self) -> None:
+        """(In the simulation thread) schedule the vibration's stop, if any."""
+        self._kept = False
+        stop_at = rest_time(self.cell.disturbance, float(self.cell.data.time))
+        if stop_at is not None and (self._stop_at is None or stop_at < self._stop_at):
+            self._stop_at = stop_at
+
+    def _fixture(self, offset: float | None = None) -> dict[str, Any]:
+        """(In the simulation thread) the fixture's state; ``offset`` [m] when known."""
+        c = self.cell
+        if offset is None:
+            offset = float(c.state().fixture_offset)
+        return fixture_info(c.disturbance, float(c.data.time), offset, self._stop_at, self._kept)
 
     def stop_run(self, run_id: int, reason: str = "stopped by the user") -> bool:
         """Ask the live run ``run_id`` for a safe stop (hold, then back off); returns

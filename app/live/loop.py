@@ -46,9 +46,11 @@ import mujoco
 
 from app.errors import ServiceUnavailable
 from app.live.commands import LiveCommands, LiveRecording, LiveRun
+from app.live.fixture import steps_until
 from app.live.snapshot import RealtimeMeter, Snapshot, Timings, take_snapshot
 from sim.cell import Cell
 from sim.demonstration import Demonstration
+from sim.disturbance import Disturbance
 from sim.haptic import HapticConfig, HapticMapping
 
 log = logging.getLogger("lfd_studio.sim")
@@ -97,6 +99,8 @@ class SimThread(LiveCommands):
         self._steps = 0
         self._run: LiveRun | None = None
         self._recording: LiveRecording | None = None
+        self._stop_at: float | None = None
+        self._kept = False
         self._last_scene = 0.0
         self._resyncs = 0
         self._lag = 0.0
@@ -261,10 +265,8 @@ class SimThread(LiveCommands):
         try:
             if self._run is not None:
                 self._tick_run(self._run)
-            elif self._recording is not None:
-                self._recording.recorder.advance(CHUNK_STEPS)
             else:
-                self.cell.advance(CHUNK_STEPS)
+                self._advance(CHUNK_STEPS)
         except Exception as exc:  # noqa: BLE001 - the loop must survive anything
             self.errors += 1
             log.exception("simulation tick failed")
@@ -273,6 +275,21 @@ class SimThread(LiveCommands):
             return CHUNK_STEPS
         steps = round((self.cell.data.time - t_before) / self._dt)
         return steps if steps > 0 else CHUNK_STEPS
+
+    def _advance(self, n: int) -> None:
+        """``n`` physics steps outside a run (recording or not); a requested stop of
+        the fixture's vibration is applied between the two steps it falls between."""
+        advance = self.cell.advance if self._recording is None else self._recording.recorder.advance
+        due = steps_until(self._stop_at, float(self.cell.data.time), self._dt, n)
+        if due is None:
+            advance(n)
+            return
+        if due > 0:
+            advance(due)
+        self.cell.set_disturbance(Disturbance())
+        self._stop_at = None
+        if n > due:
+            advance(n - due)
 
     def _tick_run(self, run: LiveRun) -> None:
         done = run.session.tick()
@@ -284,6 +301,10 @@ class SimThread(LiveCommands):
         if done:
             self._run = None
             self.cell.set_force_feedforward(None)
+            if run.keep_disturbance:
+                self._kept = self.cell.disturbance.kind != "none"
+            else:
+                self._request_rest()
             run.listener.done(run.run_id, run.session.result())
         elif run.ticks % _PROGRESS_TICKS == 0:
             run.listener.progress(run.run_id, run.session.progress)
@@ -334,8 +355,9 @@ class SimThread(LiveCommands):
 
     def _make_snapshot(self) -> Snapshot:
         run, rec = self._run, self._recording
+        state = self.cell.state()
         return take_snapshot(
-            state=self.cell.state(),
+            state=state,
             haptic=self.haptic,
             tick=self._tick,
             steps=self._steps,
@@ -343,6 +365,7 @@ class SimThread(LiveCommands):
             realtime=self._meter.figures(self._sim_clock, self._resyncs, self._lag),
             recording=None if rec is None else (rec.demo_id, rec.recorder),
             run=None if run is None else (run.run_id, run.session),
+            fixture=self._fixture(state.fixture_offset),
         )
 
     def _publish(self) -> None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -57,6 +57,7 @@ class Snapshot:
         recording: {"demo_id", "samples", "rate_hz", "duration_s"} or None.
         run: {"run_id", **RunSession.live()} or None.
         realtime: {"ratio", "resyncs", "lag_ms"}: sim over wall time in the last second.
+        fixture: the fixture's disturbance now (:func:`app.live.fixture.fixture_info`).
     """
 
     tick: int
@@ -72,6 +73,7 @@ class Snapshot:
     recording: dict[str, Any] | None
     run: dict[str, Any] | None
     realtime: dict[str, float]
+    fixture: dict[str, Any] = field(default_factory=dict)
 
 
 class Timings:
@@ -136,6 +138,7 @@ def take_snapshot(
     realtime: dict[str, float],
     recording: tuple[int, Recorder] | None,
     run: tuple[int, RunSession] | None,
+    fixture: dict[str, Any] | None = None,
 ) -> Snapshot:
     """A snapshot of the live parts; ``recording`` / ``run``: ``(id, recorder/session)``."""
     if run is not None:
@@ -160,4 +163,5 @@ def take_snapshot(
         recording=None if recording is None else _recording_info(*recording),
         run=None if run is None else {"run_id": run[0], **run[1].live()},
         realtime=realtime,
+        fixture=fixture or {},
     )

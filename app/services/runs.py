@@ -101,7 +101,14 @@ class RunService:
             self._active = run_id
             try:
                 if body.realtime:
-                    st.sim.start_run(run_id, reference, config, disturbance, self)
+                    st.sim.start_run(
+                        run_id,
+                        reference,
+                        config,
+                        disturbance,
+                        self,
+                        keep_disturbance=body.keep_disturbance,
+                    )
                     st.writer.submit(st.store.runs.mark_running, run_id)
                 else:
                     st.jobs.submit(
