@@ -39,9 +39,9 @@ CAMERA_FOV_DEG = 50.0
 CAMERA_LIFT = 0.03
 #: Overview: looks at a point this far from the jack's mouth (towards the arm's base
 #: and up, the middle of the arm and the jack) [m], from this direction and distance.
-OVERVIEW_CENTRE = (-0.12, 0.0, 0.2)
+OVERVIEW_CENTRE = (-0.1, 0.0, 0.18)
 OVERVIEW_DIRECTION = (0.35, 1.0, 0.38)
-OVERVIEW_DISTANCE = 1.35
+OVERVIEW_DISTANCE = 1.2
 #: Follow: distance from the plug [m] along the close-up's direction.
 FOLLOW_DISTANCE = 0.16
 #: The names of the presets, in the panel's order.

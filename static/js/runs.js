@@ -45,6 +45,7 @@ async function execute(event) {
     admittance: $("#run-admittance").checked,
     realtime: $("#run-realtime").checked,
   };
+  if ($("#run-keep").checked) body.keep_disturbance = true;
   const run = await guarded(null, $("#runs-error"), () => api("/api/runs", { json: body }));
   if (run) watch(run.id);
   else btn.disabled = false;
