@@ -125,6 +125,16 @@ class Display:
             cam.position = position
             cam.look_at = look_at
 
+    @staticmethod
+    def camera_line(client: viser.ClientHandle, name: str) -> str:
+        """The panel's camera line: the preset picked and where the browser reports its
+        camera looks at, e.g. ``camera: jack · looking at (500.0, 0.0, 130.0) mm``."""
+        cam = client.camera
+        if cam.update_timestamp == 0.0:
+            return f"camera: {name}"
+        x, y, z = np.asarray(cam.look_at, dtype=float) * 1e3
+        return f"camera: {name} · looking at ({x:.1f}, {y:.1f}, {z:.1f}) mm"
+
     # -- the preview plug ----------------------------------------------------------------
 
     def scrub(self, at: float) -> np.ndarray | None:

@@ -69,8 +69,9 @@ class ClientPanel:
         self.client = client
         self._actions, self._control, self._notify = actions, control, notify
         self._display = display
-        #: This browser's camera follows the plug.
+        #: This browser's camera follows the plug; the preset picked last.
         self.following = False
+        self.camera_name = "overview"
         self._sent: dict[tuple[int, str], Any] = {}
         self._controls: list[Any] = []
         gui = client.gui
@@ -95,6 +96,7 @@ class ClientPanel:
     def _build_view(self, gui: Any) -> None:
         with gui.add_folder("View"):
             self.cameras = gui.add_button_group("Camera", tuple(CAMERA_LABELS))
+            self.camera_md = gui.add_markdown("camera: overview")
             self.arm = self._c(gui.add_dropdown("Arm", ARM_CHOICES, initial_value="auto"))
             self.arm_md = gui.add_markdown("arm: solid")
             self.legend = gui.add_html(self._display.overlays.legend_html())
@@ -202,7 +204,7 @@ class ClientPanel:
 
     def _camera(self, label: str) -> None:
         name = CAMERA_LABELS[label]
-        self.following = name == "follow"
+        self.following, self.camera_name = name == "follow", name
         plug = self._actions.st.sim.snapshot().state.tcp_position
         self._run(lambda: self._display.camera(self.client, name, plug))
 
@@ -298,6 +300,7 @@ class ClientPanel:
 
     def _view(self) -> None:
         d = self._display
+        self._set(self.camera_md, "content", d.camera_line(self.client, self.camera_name))
         self._set(self.arm, "value", d.arm_choice)
         self._set(self.arm_md, "content", f"arm: {d.arm}")
         self._set(self.legend, "content", d.overlays.legend_html())

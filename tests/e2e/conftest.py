@@ -9,6 +9,7 @@
   software WebGL.
 * ``new_page``: factory for a fresh context + page (each its own "browser user").
 * ``artifacts``: folder for screenshots (paths are printed so the run log lists them).
+* ``home``: the live cell at home with scale 1 before and after a test.
 
 The tests here are skipped, not failed, only when Chromium itself is missing
 (the README's test command installs it).
@@ -22,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 import httpx
+import numpy as np
 import pytest
 
 from tests.app.conftest import ServerProcess
@@ -129,6 +131,27 @@ def artifacts(tmp_path_factory: pytest.TempPathFactory) -> Path:
     path = tmp_path_factory.mktemp("e2e-artifacts")
     print(f"\n[e2e] screenshots under {path}")
     return path
+
+
+@pytest.fixture
+def home(studio: Studio) -> Iterator[dict[str, Any]]:
+    """The cell at home with scale 1 before and after a test (after any run or recording
+    another test left going)."""
+    studio.wait(
+        lambda: studio.http.get("/api/state").json(),
+        lambda s: s["mode"] != "running" and s["recording"] is None,
+        timeout=90,
+    )
+    studio.http.put("/api/teach/scale", json={"scale": 1.0})
+    studio.http.post("/api/teach/reset")
+    yield studio.wait(
+        lambda: studio.http.get("/api/state").json(),
+        lambda s: float(np.linalg.norm(s["tcp_velocity"][:3])) < 1e-3,
+        timeout=20,
+    )
+    studio.http.post("/api/teach/release")
+    studio.http.put("/api/teach/scale", json={"scale": 1.0})
+    studio.http.post("/api/teach/reset")
 
 
 def shot(page: Any, folder: Path, name: str) -> Path:

@@ -132,7 +132,10 @@ def test_embedded_viewer_renders_the_cell(
 ) -> None:
     page, errors = _open(new_page, studio)
     frame = page.locator("#viewer")
-    assert frame.get_attribute("src").rstrip("/") == studio.viser_url.rstrip("/")
+    src = frame.get_attribute("src")  # the viewer, its websocket on /embed (panel collapsed)
+    assert src.startswith(studio.viser_url.rstrip("/")) and src.endswith("/embed"), src
+    box = frame.bounding_box()
+    assert box is not None and box["width"] >= 0.55 * 1400 and box["height"] >= 700, box
     page.frame_locator("#viewer").locator("canvas").first.wait_for(timeout=90_000)
     viewer = frame.element_handle().content_frame()
     assert viewer is not None
@@ -151,6 +154,16 @@ def test_embedded_viewer_renders_the_cell(
     (artifacts / "page_viewer_scene_only.png").write_bytes(png)
     shot(page, artifacts, "page_viewer")
     assert spread > 12.0, f"the 3D view's centre is uniform (grey-level stddev {spread:.1f})"
+    # embedded, viser's panel starts collapsed to its title bar: the view is free
+    viewer.get_by_text("LfD Studio").first.wait_for()
+    time.sleep(1.0)
+    assert not viewer.get_by_role("button", name="Take control").is_visible()
+    page.click("#viewer-wide")  # the view across the page, the panels below
+    page.wait_for_function("document.querySelector('.layout').classList.contains('wide')")
+    wide = frame.bounding_box()
+    assert wide is not None and wide["width"] >= 0.95 * (1400 - 32), wide
+    shot(page, artifacts, "page_viewer_full_width")
+    page.click("#viewer-wide")
     assert errors == []
 
 
@@ -260,6 +273,43 @@ def test_execute_under_vibration_shows_the_outcome(
     assert _canvas_inked(page, "#run-force-plot canvas") > 2000
     page.locator("#run-view .plot-box").first.scroll_into_view_if_needed()
     shot(page, artifacts, "page_run_outcome")
+    # the run ended, so did its vibration: the top bar says the fixture is at rest
+    page.wait_for_function(
+        "document.querySelector('#fixture-text').textContent === 'fixture: at rest'",
+        timeout=10_000,
+    )
+    assert studio.http.get("/api/fixture").json()["kind"] == "none"
+    assert errors == []
+
+
+def test_a_kept_vibration_shows_in_the_top_bar_and_stops_from_there(
+    studio: Studio, new_page: Callable[..., Any], artifacts: Path
+) -> None:
+    model_id = _ready_model(studio)
+    page, errors = _open(new_page, studio)
+    vib = {"kind": "vibration", "amplitude_mm": 0.6, "frequency_hz": 1.3}
+    body = {"model_id": model_id, "disturbance": vib, "keep_disturbance": True}
+    r = studio.http.post("/api/runs", json=body)
+    assert r.status_code in (201, 202), r.text
+    studio.wait(
+        lambda: studio.http.get(f"/api/runs/{r.json()['id']}", params={"traces": False}).json(),
+        lambda run: not run["active"],
+        timeout=120,
+    )
+    text = page.locator("#fixture-text")
+    page.wait_for_function(
+        "document.querySelector('#fixture-text').textContent.includes('kept after the run')",
+        timeout=10_000,
+    )
+    assert text.inner_text() == "fixture: vibrating 0.6 mm at 1.30 Hz · kept after the run"
+    shot(page, artifacts, "page_fixture_kept")
+    page.click("#fixture-stop")
+    page.wait_for_function(
+        "document.querySelector('#fixture-text').textContent === 'fixture: at rest'",
+        timeout=15_000,
+    )
+    assert page.locator("#fixture-stop").is_hidden()
+    assert studio.http.get("/api/fixture").json()["kind"] == "none"
     assert errors == []
 
 

@@ -5,7 +5,8 @@ Each test opens the viser page of the session's ``studio`` (``--lite``) with a
 real mouse. The gizmo is found on screen from the known starting camera
 (:func:`app.viewer.scene.camera_pose`): the TCP is projected into the viewport and
 the red (x) and blue (z) arrows are located by colour next to their
-projections. Results are read back through ``GET /api/state`` and through
+projections (the panel's *Jack close-up* camera, the view the gizmo is large in, is
+pressed first). Results are read back through ``GET /api/state`` and through
 the panel's own text (readout, drag line, scene line), i.e. what a person sees.
 """
 
@@ -13,7 +14,6 @@ from __future__ import annotations
 
 import re
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -21,13 +21,14 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from app.viewer.camera import CAMERA_FOV_DEG, camera_pose
 from app.viewer.gizmo import GIZMO_SCALE
-from app.viewer.scene import CAMERA_FOV_DEG, camera_pose
 from tests.e2e.conftest import Studio, shot
 
 W, H = 1400, 900
 _READOUT = r"^F \(.*\) N · \|F\|"
 _DELTA = re.compile(r"handle Δ \(([^)]*)\) mm → target Δ \(([^)]*)\) mm · scale ([\d.]+)")
+_LOOK = re.compile(r"looking at \(([^)]*)\) mm")
 
 
 # -- helpers ------------------------------------------------------------------------------
@@ -64,6 +65,24 @@ def _open(new_page: Any, studio: Studio) -> Any:
     page.get_by_text("Scene: force arrow").wait_for()
     time.sleep(2.0)  # the first frames of software WebGL
     return page
+
+
+def _camera(page: Any, label: str, name: str, expect: np.ndarray) -> None:
+    """Press the camera button ``label`` and wait until the browser reports looking at
+    ``expect`` (3,) [m] (within 1 mm)."""
+    page.get_by_role("button", name=label, exact=True).click()
+
+    def there() -> bool:
+        m = _LOOK.search(_wait_text(page, rf"camera: {name} · looking at"))
+        seen = np.array(m.group(1).split(","), float) * 1e-3 if m else np.full(3, np.inf)
+        return bool(np.abs(seen - expect).max() < 1e-3)
+
+    deadline = time.monotonic() + 30
+    while not there():
+        assert time.monotonic() < deadline, f"the camera did not reach the {name} preset"
+        time.sleep(0.3)
+    page.mouse.move(30, 880)  # off the scene
+    time.sleep(1.5)  # software WebGL: a few frames
 
 
 def _pixels(page: Any, artifacts: Path, name: str) -> np.ndarray:
@@ -141,23 +160,6 @@ def _settled(studio: Studio) -> dict[str, Any]:
     )
 
 
-@pytest.fixture
-def home(studio: Studio) -> Iterator[dict[str, Any]]:
-    """The cell at home with scale 1 before and after a test (after any run or recording
-    another test left going)."""
-    studio.wait(
-        lambda: _state(studio),
-        lambda s: s["mode"] != "running" and s["recording"] is None,
-        timeout=90,
-    )
-    studio.http.put("/api/teach/scale", json={"scale": 1.0})
-    studio.http.post("/api/teach/reset")
-    yield _settled(studio)
-    studio.http.post("/api/teach/release")
-    studio.http.put("/api/teach/scale", json={"scale": 1.0})
-    studio.http.post("/api/teach/reset")
-
-
 # -- tests ----------------------------------------------------------------------------------
 
 
@@ -166,6 +168,8 @@ def test_gizmo_drag_moves_target_by_scale_and_shows_force(
 ) -> None:
     page = _open(new_page, studio)
     _wait_text(page, r"Control: you")
+    tcp = np.array(home["tcp_position"])
+    _camera(page, "Jack close-up", "jack", camera_pose(tcp - np.array([0.0, 0.0, 0.06]))[0])
     a = _pixels(page, artifacts, "teach-0-home")
     centre = a[H // 4 : 3 * H // 4, W // 4 : W // 2]
     assert centre.std() > 10.0, "the 3-D view's centre is uniform: the cell did not render"
@@ -225,6 +229,8 @@ def test_second_browser_watches_and_cannot_move_the_robot(
     holder = re.search(r"viewer #(\d+)", _wait_text(first, r"Control: you \(viewer #\d+\)"))
     assert holder
     second = _open(new_page, studio)
+    tcp = np.array(home["tcp_position"])
+    _camera(second, "Jack close-up", "jack", camera_pose(tcp - np.array([0.0, 0.0, 0.06]))[0])
     label = _wait_text(second, rf"Control: viewer #{holder.group(1)} · you .* watch")
     assert "watch" in label
     assert second.get_by_role("button", name="Take control").is_disabled()
