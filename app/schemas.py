@@ -374,6 +374,11 @@ class RunIn(Body):
         le=200.0,
         description="safety stop above this force [N], 1 to 200 (default 25)",
     )
+    keep_disturbance: bool = Field(
+        False,
+        description="a real-time run only: keep the fixture's vibration going after the run "
+        "ends (default: it stops at its next zero crossing; POST /api/fixture/stop later)",
+    )
 
 
 class RunOut(Out):
@@ -451,6 +456,8 @@ class FixturePoseIn(Body):
 
 
 class FixtureOut(Out):
+    """Where the live jack stands and what its disturbance does now."""
+
     x_mm: float = Field(description="x offset from the default pose [mm]")
     y_mm: float = Field(description="y offset from the default pose [mm]")
     yaw_deg: float = Field(description="yaw from the default pose [deg]")
@@ -458,3 +465,13 @@ class FixtureOut(Out):
     mouth: list[float] = Field(description="the mouth's centre, base frame [m]")
     axis: list[float] = Field(description="the jack's y axis (vibration, shift), base frame")
     range: dict[str, float] = Field(description="allowed |offset|: x_mm, y_mm, yaw_deg")
+    kind: Literal["none", "vibration", "shift"] = Field(description="the fixture's disturbance")
+    amplitude_mm: float = Field(description="vibration amplitude [mm]")
+    frequency_hz: float = Field(description="vibration frequency [Hz]")
+    shift_mm: float = Field(description="shift step [mm]")
+    moving: bool = Field(description="the fixture moves now (a vibration, or a shift under way)")
+    stops_at: float | None = Field(
+        description="cell time [s] the vibration stops at (its next zero crossing), when asked"
+    )
+    kept: bool = Field(description="a run that ended kept it going (keep_disturbance)")
+    offset_mm: float = Field(description="the slide's offset along the jack's y axis [mm]")

@@ -1,4 +1,4 @@
-"""The jack's pose: ``GET /api/fixture`` and ``PUT /api/fixture``."""
+"""The live jack: ``GET /api/fixture``, ``PUT /api/fixture`` (move it), ``POST /api/fixture/stop``."""
 
 from __future__ import annotations
 
@@ -13,9 +13,11 @@ from app.services import fixture
 router = APIRouter(prefix="/api/fixture", tags=["fixture"])
 
 
-@router.get("", response_model=FixtureOut, summary="Where the live jack stands")
+@router.get("", response_model=FixtureOut, summary="Where the live jack stands, what it does")
 def get_fixture(st: StudioDep) -> dict[str, Any]:
-    """Offsets from the default pose (x, y [mm], yaw [deg]), the mouth and the jack's axis."""
+    """Offsets from the default pose (x, y [mm], yaw [deg]), the mouth and the jack's axis;
+    the disturbance's kind, amplitude, frequency, shift, whether it moves, when it stops
+    (if asked) and whether a run that ended kept it (``keep_disturbance``)."""
     return fixture.fixture_out(st)
 
 
@@ -25,3 +27,11 @@ def put_fixture(body: FixturePoseIn, st: StudioDep) -> dict[str, Any]:
     arm goes back home. 409 while recording or while a run executes; 422 out of range.
     Runs, the dry run and playback use the pose the jack has when they start."""
     return fixture.set_fixture_pose(st, body)
+
+
+@router.post("/stop", response_model=FixtureOut, summary="Stop the fixture's vibration")
+def stop(st: StudioDep) -> dict[str, Any]:
+    """Stops a vibration at its next zero crossing (at most half a period later, so the
+    jack does not jump); a shift is a held offset and stays (POST /api/teach/reset moves
+    it home). 409 while a run executes (the run owns its disturbance)."""
+    return fixture.stop_disturbance(st)
