@@ -1,4 +1,4 @@
-"""The live jack: ``GET /api/fixture``, ``PUT /api/fixture`` (move it), ``POST /api/fixture/stop``."""
+"""The live jack: ``GET``/``PUT /api/fixture`` (read, move it), ``POST /api/fixture/stop``."""
 
 from __future__ import annotations
 
