@@ -211,6 +211,13 @@ class SynthesizeIn(Body):
     rate_hz: Finite = Field(
         100.0, ge=RATE_RANGE[0], le=RATE_RANGE[1], description="recording rate [Hz]"
     )
+    fixture_poses: list[FixturePoseIn] | None = Field(
+        None,
+        min_length=1,
+        max_length=MAX_SYNTH,
+        description="jack poses, cycled over the demonstrations (default: where the live "
+        "jack stands)",
+    )
 
 
 class JobOut(Out):
@@ -434,7 +441,9 @@ def _within(limit: float, unit: str) -> Any:
     def check(value: float) -> float:
         if not -limit <= value <= limit:
             raise PydanticCustomError(
-                "out_of_range", f"must be within -{limit:g} to {limit:g} {unit}"
+                "out_of_range",
+                "must be within -{limit} to {limit} {unit}",
+                {"limit": f"{limit:g}", "unit": unit},
             )
         return value
 
@@ -475,3 +484,6 @@ class FixtureOut(Out):
     )
     kept: bool = Field(description="a run that ended kept it going (keep_disturbance)")
     offset_mm: float = Field(description="the slide's offset along the jack's y axis [mm]")
+
+
+SynthesizeIn.model_rebuild()  # its fixture_poses refer to FixturePoseIn, defined above

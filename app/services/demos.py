@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -13,6 +13,7 @@ from app.schemas import SynthesizeIn
 from app.services import demo_formats
 from app.services.core import Core
 from app.services.jobs import worker_cell
+from sim.fixture import FixturePose
 
 __all__ = ["delete_demo", "import_demo", "paths", "start_synthesis", "synthesize_into"]
 
@@ -39,6 +40,11 @@ def start_synthesis(st: Core, body: SynthesizeIn) -> dict[str, Any]:
     """Queue ``body.count`` scripted demonstrations into ``body.session`` (the "synth"
     lane); returns the job."""
     session_id = st.session_id(body.session)
+    poses = (
+        [st.sim.cell.fixture_pose]
+        if body.fixture_poses is None
+        else [FixturePose.from_mm_deg(p.x_mm, p.y_mm, p.yaw_deg) for p in body.fixture_poses]
+    )
     job = st.jobs.submit(
         "synth",
         lambda job: synthesize_into(
@@ -49,6 +55,7 @@ def start_synthesis(st: Core, body: SynthesizeIn) -> dict[str, Any]:
             body.rate_hz,
             report=job.report,
             stop=job.stop_event,
+            poses=poses,
         ),
         ref={"session_id": session_id, "count": body.count, "seed": body.seed},
     )
@@ -64,9 +71,11 @@ def synthesize_into(
     *,
     report: Callable[[float, str], None],
     stop: threading.Event,
+    poses: Sequence[FixturePose] = (FixturePose(),),
 ) -> dict[str, Any]:
     """Record ``count`` scripted demonstrations (seeds ``seed``...) into a session in
-    this worker's own cell, each stored in one transaction as soon as it is recorded."""
+    this worker's own cell, the jack at ``poses`` cycled over them, each stored in one
+    transaction as soon as it is recorded."""
     from sim.demonstrator import synthesize
 
     cell = worker_cell()
@@ -75,7 +84,7 @@ def synthesize_into(
     for i in range(count):
         if stop.is_set():
             break
-        demo = synthesize(cell, seed + i, rate)
+        demo = synthesize(cell, seed + i, rate, fixture_pose=poses[i % len(poses)])
         ids.append(st.store.demonstrations.add(session_id, demo, name=f"scripted seed {seed + i}"))
         report((i + 1) / count, f"{i + 1} of {count}")
     return {"session_id": session_id, "demo_ids": ids}
