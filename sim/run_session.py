@@ -6,6 +6,16 @@ TCP is elsewhere), *follow* (one reference row per 1 kHz control step),
 after a safety stop, *hold* (freeze where the TCP is, fade the feedforward
 out) and *back off* (retreat along +z at a gentle speed while the force stays
 below ``backoff_force``). Everything is recorded at ``record_rate``.
+
+A reference with an orientation (:attr:`Reference.orientation`) is tracked too:
+the approach turns the TCP from its orientation target at the start to the
+reference's first one (smoothstep, with the position), then the orientation
+target follows the reference, updated at the start of an evaluation tick
+(10 ms; to the rotation of the middle of the tick) once it has turned by more
+than ``_TURN_STEP`` (0.05 deg) from the target in force: a reference that holds
+its orientation leaves the target alone (each change is a small step, and a
+stair of them at 100 Hz would look like motion to the swing tracker). Without
+one, the orientation target stays as it is (``R_DOWN`` after the reset).
 """
 
 from __future__ import annotations
@@ -21,11 +31,18 @@ from sim._swing_kernel import fold_deviation
 from sim.admittance import Admittance
 from sim.cell import Cell, CellState
 from sim.disturbance import Disturbance
+from sim.errors import InvalidParameter
 from sim.evaluation import Assessment, ForceStateEvaluator
 from sim.execution_config import ExecutionConfig, ExecutionResult, Outcome
-from sim.reference import Reference
+from sim.kinematics import mat_to_quat
+from sim.reference import Reference, quat_to_matrices
 from sim.run_record import RunRecord, RunRecorder
 from sim.run_summary import summarize
+
+#: Turn [rad] between the orientation now and the reference's first that calls for an approach.
+_TURN_TOL = math.radians(1.0)
+#: Smallest turn [rad] of the reference from the orientation target in force that moves it.
+_TURN_STEP = math.radians(0.05)
 
 
 class RunParts(Protocol):
@@ -62,6 +79,9 @@ class RunSession:
         self.rec = RunRecorder(rate=cfg.record_rate, dt=self.dt)
         self._sigma = executor.ref.force_sigma
         self.rows, self.fexp, self.sigma, self.ref_end = self._plan(cell.state().tcp_position)
+        #: (N, 3, 3) orientation target per row, or None (the target stays as it is).
+        self.rotations = self._plan_rotations(self.rows.shape[0] - self.ex.ref.t.shape[0])
+        self._r_applied = cell.target_rotation
         self.force = np.zeros(3)
         self.cmd, self.ff = cell.target_buffer(), cell.feedforward_buffer()
         self.k = np.zeros(1, dtype=np.int64)
@@ -110,7 +130,7 @@ class RunSession:
         expected forces (N, 3) [N], force sigmas (N, 3) [N], index of the reference's end."""
         cfg, ref = self.cfg, self.ex.ref
         n_app = 0
-        if np.linalg.norm(ref.position[0] - start) > 1e-3:
+        if np.linalg.norm(ref.position[0] - start) > 1e-3 or self._turn_at_start() > _TURN_TOL:
             n_app = round(cfg.approach_time / self.dt)
         a = np.arange(1, n_app + 1) / max(n_app, 1)
         s = (a * a * (3 - 2 * a))[:, None]
@@ -133,6 +153,50 @@ class RunSession:
             ]
         )
         return pos, fexp, sig, n_app + ref.t.shape[0] - 1
+
+    def _turn_at_start(self) -> float:
+        """Angle [rad] between the orientation target now and the reference's first one
+        (0 without a reference orientation)."""
+        q = self.ex.ref.orientation
+        if q is None:
+            return 0.0
+        dot = abs(float(np.dot(mat_to_quat(self.cell.target_rotation), q[0])))
+        return 2.0 * math.acos(min(1.0, dot))
+
+    def _plan_rotations(self, n_extra: int) -> np.ndarray | None:
+        """(N, 3, 3) rotation targets per row: the approach (``n_app`` rows, turning from
+        the target now), the reference and the dwell; None without a reference orientation."""
+        q_ref = self.ex.ref.orientation
+        if q_ref is None:
+            return None
+        n_dwell = round(self.cfg.dwell / self.dt)
+        n_app = n_extra - n_dwell
+        q0 = mat_to_quat(self.cell.target_rotation)
+        if float(np.dot(q0, q_ref[0])) < 0.0:
+            q0 = -q0
+        a = np.arange(1, n_app + 1) / max(n_app, 1)
+        s = (a * a * (3 - 2 * a))[:, None]
+        q_app = (1.0 - s) * q0 + s * q_ref[0]
+        q_app /= np.maximum(np.linalg.norm(q_app, axis=1, keepdims=True), 1e-12)
+        return quat_to_matrices(
+            np.concatenate([q_app, q_ref, np.repeat(q_ref[-1:], n_dwell, axis=0)])
+        )
+
+    def _track_orientation(self) -> None:
+        """Set the orientation target of the coming tick (its middle row); a commanded
+        position outside the cell's workspace stops the run."""
+        if self.rotations is None:
+            return
+        j = min(int(self.k[0]) + self.ticks // 2, self.rotations.shape[0] - 1)
+        r = self.rotations[j]
+        # trace(R_applied^T R) = 1 + 2 cos(turn)
+        if float(np.vdot(self._r_applied, r)) > 1.0 + 2.0 * math.cos(_TURN_STEP):
+            return
+        try:
+            self.cell.set_target(self.cmd, r)
+        except InvalidParameter as exc:
+            raise _Stop(f"orientation target refused: {exc}") from None
+        self._r_applied = r
 
     def _make_control(self) -> Callable[[], None]:
         rows, fexp, n_total = self.rows, self.fexp, self.rows.shape[0]
@@ -169,6 +233,11 @@ class RunSession:
 
     def _tick_follow(self) -> None:
         n_total = self.rows.shape[0]
+        try:
+            self._track_orientation()
+        except _Stop as stop:
+            self._begin_stop(stop.reason)
+            return
         self.cell.advance(min(self.ticks, n_total - int(self.k[0])), self._control)
         i = int(self.k[0]) - 1
         s = self.cell.state()
