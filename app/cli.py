@@ -80,6 +80,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--force-unsafe", action="store_true", help="execute even if the dry run refuses"
     )
+    p.add_argument(
+        "--fixture-pose",
+        default=None,
+        help='jack pose "x_mm,y_mm,yaw_deg" (offsets, +-60 mm, +-30 deg); default: default pose',
+    )
     _add_json(p)
     p.set_defaults(handler="app.commands.execute")
 
@@ -101,6 +106,21 @@ def _parser() -> argparse.ArgumentParser:
     p.set_defaults(handler="app.commands.experiment")
     p = exp.add_parser("disturbance", help="labelled sweep of disturbance classification")
     p.add_argument("--model", default=None)
+    _add_json(p)
+    p.set_defaults(handler="app.commands.experiment")
+    p = exp.add_parser("generalise", help="TP vs plain model at new jack poses")
+    p.add_argument("--demos", type=int, default=6, help="scripted demonstrations (>= 2)")
+    p.add_argument("--taught-poses", type=int, default=3, help="jack poses they are taught at")
+    p.add_argument("--range-mm", type=float, default=30.0, help="taught x/y half-range [mm]")
+    p.add_argument("--range-deg", type=float, default=15.0, help="taught yaw half-range [deg]")
+    p.add_argument("--inside", type=int, default=10, help="new poses within the taught range")
+    p.add_argument("--outside", type=int, default=10, help="new poses beyond it")
+    p.add_argument("--outside-factor", type=float, default=1.5, help="outside poses up to this x")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--taught", default=None, help='taught poses "x_mm,y_mm,yaw_deg;..."')
+    p.add_argument("--poses", default=None, help='new poses "x_mm,y_mm,yaw_deg;..."')
+    p.add_argument("--workers", type=int, default=1, help="parallel runs (threads)")
+    p.add_argument("--out", required=True, help="folder for the figure and generalise.json")
     _add_json(p)
     p.set_defaults(handler="app.commands.experiment")
 

@@ -1,9 +1,13 @@
 """``lfd-studio execute``: run a learned model in the cell with admittance control.
 
-The reference first goes through the 3-D force-field dry run; an unsafe one is
+``--fixture-pose x_mm,y_mm,yaw_deg`` places the jack first (offsets from the
+default pose, +-60 mm and +-30 deg); a task-parameterised model is moved to it
+(:func:`sim.generalise.reference_for_cell`), a plain one runs as taught. The
+reference first goes through the 3-D force-field dry run; an unsafe one is
 refused (exit 2, with the reason) unless ``--force-unsafe``. Prints the run's
 summary (outcome, peak and average force, classification, events), or with
-``--json`` one object: ``{"outcome", "dry_run": {...}, "summary": {...}}``.
+``--json`` one object: ``{"outcome", "fixture_pose": {"x_mm", "y_mm",
+"yaw_deg"}, "dry_run": {...}, "summary": {...}}``.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ from app.model_io import load_model
 from sim import Cell, Disturbance, InvalidParameter, UnsafeReference
 from sim.execution import ExecutionConfig, Executor
 from sim.forcefield import ForceField
-from sim.reference import Reference
+from sim.generalise import reference_for_cell
 
 
 def disturbance_from_args(
@@ -39,9 +43,19 @@ def disturbance_from_args(
 
 def main(args: argparse.Namespace) -> int:
     disturbance = disturbance_from_args(args.vibration_hz, args.amplitude_mm, args.shift_mm)
+    pose = None
+    if getattr(args, "fixture_pose", None) is not None:
+        from app.commands.experiment_generalise import parse_poses
+
+        poses = parse_poses(args.fixture_pose, "--fixture-pose")
+        if len(poses) != 1:
+            raise InvalidParameter('--fixture-pose takes one pose "x_mm,y_mm,yaw_deg"')
+        pose = poses[0]
     model = load_model(args.model)
     cell = Cell()
-    reference = Reference.from_model(model, dt=cell.config.timestep)
+    if pose is not None:
+        cell.set_fixture_pose(pose)
+    reference = reference_for_cell(model, cell)
     dry = ForceField(cell, reference).dry_run()
     if not dry.safe and not args.force_unsafe:
         raise UnsafeReference(
@@ -51,12 +65,21 @@ def main(args: argparse.Namespace) -> int:
         )
     config = ExecutionConfig(use_admittance=not args.no_admittance)
     result = Executor(cell, reference, config).run(disturbance)
-    out = {"outcome": result.outcome, "dry_run": dry.summary(), "summary": result.summary}
+    out = {
+        "outcome": result.outcome,
+        "fixture_pose": cell.fixture_pose.as_mm_deg(),
+        "dry_run": dry.summary(),
+        "summary": result.summary,
+    }
     if args.json:
         print(json.dumps(out))
     else:
         s = result.summary
-        print(f"outcome: {result.outcome}  ({s['controller']}, disturbance {s['disturbance']})")
+        fp = cell.fixture_pose
+        print(
+            f"outcome: {result.outcome}  ({s['controller']}, disturbance {s['disturbance']}, "
+            f"jack at {fp.x_mm:g} mm, {fp.y_mm:g} mm, {fp.yaw_deg:g} deg)"
+        )
         print(f"  peak |F| {s['peak_force_n']:.2f} N, average F {s['avg_force_n']}")
         depth_mm = float(s["final_depth_m"]) * 1e3  # type: ignore[arg-type]
         print(

@@ -11,6 +11,8 @@ across frequencies, and writes ``table1.csv``, ``figure6_forces.png``,
 ``figure7_trajectory.png``, ``figure_frequency_response.png`` (mean |FY|
 against frequency for both controllers) and ``results.json`` into ``--out``.
 ``disturbance`` runs the labelled sweep and reports the classification accuracy.
+``generalise`` executes a task-parameterised and a plain model at new jack poses
+(:mod:`app.commands.experiment_generalise`).
 """
 
 from __future__ import annotations
@@ -242,4 +244,8 @@ def _disturbance(args: argparse.Namespace) -> int:
 def main(args: argparse.Namespace) -> int:
     if args.experiment_command == "vibration":
         return _vibration(args)
+    if args.experiment_command == "generalise":
+        from app.commands.experiment_generalise import main as generalise
+
+        return generalise(args)
     return _disturbance(args)
