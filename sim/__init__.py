@@ -1,5 +1,12 @@
 """The simulated RJ45 assembly cell (MuJoCo): arm, wrist F/T, plug and jack, control,
-teaching, and admittance execution."""
+teaching, and admittance execution.
+
+The generalisation helpers (:func:`reference_for_cell`, :class:`GeneraliseConfig`,
+:func:`generalise_experiment`) need :mod:`learning`; they load on first use, so that
+``import sim`` stays light.
+"""
+
+from typing import TYPE_CHECKING, Any
 
 from sim.admittance import Admittance as Admittance
 from sim.admittance import AdmittanceConfig as AdmittanceConfig
@@ -38,6 +45,26 @@ from sim.scene import CellGeometry as CellGeometry
 from sim.scripted import InsertionTrace as InsertionTrace
 from sim.scripted import straight_insertion as straight_insertion
 
+if TYPE_CHECKING:
+    from sim.generalise import reference_for_cell as reference_for_cell
+    from sim.generalise_experiment import GeneraliseConfig as GeneraliseConfig
+    from sim.generalise_experiment import generalise_experiment as generalise_experiment
+
+_LAZY = {
+    "reference_for_cell": "sim.generalise",
+    "GeneraliseConfig": "sim.generalise_experiment",
+    "generalise_experiment": "sim.generalise_experiment",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'sim' has no attribute {name!r}")
+
+
 __all__ = [
     "Admittance",
     "AdmittanceConfig",
@@ -53,6 +80,7 @@ __all__ = [
     "ExecutionResult",
     "Executor",
     "FixturePose",
+    "GeneraliseConfig",
     "ForceFeedback",
     "ForceField",
     "Frame",
@@ -71,7 +99,9 @@ __all__ = [
     "SimError",
     "UnsafeReference",
     "force_feedback",
+    "generalise_experiment",
     "random_fixture_poses",
+    "reference_for_cell",
     "straight_insertion",
     "synthesize",
     "synthesize_many",
