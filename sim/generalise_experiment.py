@@ -55,7 +55,10 @@ class GeneraliseConfig:
         taught_poses: K jack poses they are taught at (cycled), within [1, N].
         taught_xy: half-range of the taught x and y offsets [m].
         taught_yaw: half-range of the taught yaw [rad].
-        inside: new poses drawn within the taught range, [0, 200].
+        inside: new poses drawn within +-(taught_xy, taught_xy, taught_yaw), [0, 200]
+            (the spread taught poses span it; a row's ``inside`` is tested against
+            the box the taught poses span, so with explicit ``taught`` poses set the
+            range to match).
         outside: new poses beyond it, up to ``outside_factor`` times it, [0, 200].
         outside_factor: within [1, 3]; ``factor * taught_xy`` at most 60 mm and
             ``factor * taught_yaw`` at most 30 deg (the jack's allowed range).
@@ -90,6 +93,7 @@ class GeneraliseConfig:
                 )
 
         whole("demos", 2, 100)
+        whole("seed", -(2**31), 2**31 - 1)
         for name in ("taught", "poses"):
             value = getattr(self, name)
             if value is not None:
