@@ -60,8 +60,9 @@ class Core:
     #: Serialises the state-changing operations that check-then-act across the
     #: store and the simulation (recording start/stop, run start).
     control: threading.Lock = field(default_factory=threading.Lock)
-    #: Dry-run verdicts of models learned elsewhere, by model id.
-    dry_runs: dict[int, dict[str, Any]] = field(default_factory=dict)
+    #: Dry-run verdicts by (model id, jack pose), for those learning did not store
+    #: (models learned elsewhere, or a jack moved from its default pose).
+    dry_runs: dict[tuple[int, Any], dict[str, Any]] = field(default_factory=dict)
 
     def session_id(self, name: str) -> int:
         """The id of the session called ``name``; 404 naming the sessions that exist."""

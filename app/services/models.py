@@ -18,20 +18,40 @@ from app.schemas import LearnIn
 from app.services.core import Core
 from app.services.jobs import Job, worker_cell
 from learning import LearnConfig, LearnedModel, LearningError
+from sim.fixture import FixturePose
 
 #: Longest a ``wait: true`` request waits for learning [s].
 LEARN_WAIT_S = 600.0
 
 
-def dry_run_summary(model: Any) -> dict[str, Any]:
-    """The force-field dry run of ``model``'s reference, in this worker's own cell."""
-    from sim.forcefield import ForceField
-    from sim.reference import Reference
-
+def posed_worker_cell(pose: FixturePose | None = None) -> Any:
+    """This worker's own cell, reset, with its jack at ``pose`` (None: the default)."""
     cell = worker_cell()
-    cell.reset()
-    ref = Reference.from_model(model, cell.config.timestep)
-    return ForceField(cell, ref).dry_run().summary()
+    pose = pose or FixturePose()
+    if cell.fixture_pose != pose:
+        cell.set_fixture_pose(pose)  # resets too
+    else:
+        cell.reset()
+    return cell
+
+
+def dry_run_summary(model: Any, pose: FixturePose | None = None) -> dict[str, Any]:
+    """The force-field dry run of ``model``'s reference with the jack at ``pose`` (None:
+    the default pose; a task-parameterised model is moved there), in this worker's cell."""
+    from sim.forcefield import ForceField
+    from sim.generalise import reference_for_cell
+
+    cell = posed_worker_cell(pose)
+    return ForceField(cell, reference_for_cell(model, cell)).dry_run().summary()
+
+
+def model_at_live(st: Core, model_id: int) -> LearnedModel:
+    """Ready model ``model_id`` where the live jack stands (a task-parameterised model is
+    moved to the live situation; a plain one is returned as stored)."""
+    from sim.generalise import model_for_cell
+
+    _, model = load_model(st, model_id)
+    return model_for_cell(model, st.sim.cell)
 
 
 def _learn(
@@ -61,18 +81,20 @@ def _learn(
 
 
 def task_frames(demos: list[Any], mode: str) -> list[dict[str, Any]] | None:
-    """Each demonstration's frames ({"start", "jack"} as :class:`learning.Frame`) for a
-    task-parameterised model, or None for a plain one. ``mode``: "on", "off", or "auto"
-    (task-parameterised when the demonstrations were taught at more than one jack pose)."""
-    from learning import Frame
+    """Each demonstration's frames for a task-parameterised model, or None for a plain one.
 
-    poses = {tuple(d.fixture_pose.as_dict().values()) for d in demos}
+    ``mode``: "on", "off", or "auto" (task-parameterised when the demonstrations were
+    taught at more than one jack pose). Only the frames that vary between the
+    demonstrations are kept, the jack's always (:func:`sim.generalise.varying_frames`).
+    """
+    from sim.generalise import demo_situations, varying_frames
+
+    poses = {d.fixture_pose for d in demos}
     if mode == "off" or (mode == "auto" and len(poses) < 2):
         return None
-    return [
-        {name: Frame(rotation=f.rotation, origin=f.origin) for name, f in d.frames().items()}
-        for d in demos
-    ]
+    situations = demo_situations(demos)
+    names = varying_frames(situations)
+    return [{n: s[n] for n in names} for s in situations]
 
 
 def taught_poses(demos: list[Any]) -> list[dict[str, float]]:
@@ -80,12 +102,15 @@ def taught_poses(demos: list[Any]) -> list[dict[str, float]]:
     return [d.fixture_pose.as_mm_deg() for d in demos]
 
 
-def pose_inside(taught: list[dict[str, float]], pose: dict[str, float], tol: float = 1e-6) -> bool:
-    """``pose`` lies in the box the taught poses span (per axis: x, y, yaw)."""
-    return bool(taught) and all(
-        min(p[k] for p in taught) - tol <= pose[k] <= max(p[k] for p in taught) + tol
-        for k in ("x_mm", "y_mm", "yaw_deg")
-    )
+def pose_inside(taught: list[dict[str, float]], pose: dict[str, float]) -> bool:
+    """``pose`` lies in the box the taught poses span, per axis (x, y, yaw;
+    :func:`sim.generalise.is_inside`). Poses in mm/deg."""
+    from sim.generalise import is_inside, taught_box
+
+    def of(p: dict[str, float]) -> FixturePose:
+        return FixturePose.from_mm_deg(p["x_mm"], p["y_mm"], p["yaw_deg"])
+
+    return bool(taught) and is_inside(of(pose), taught_box([of(p) for p in taught]))
 
 
 def model_out(st: Core, info: dict[str, Any], *, rate_hz: float | None = None) -> dict[str, Any]:
@@ -211,14 +236,14 @@ def model_file(st: Core, model_id: int) -> bytes:
 
 def force_field(st: Core, model_id: int) -> dict[str, Any]:
     """The force field of model ``model_id`` on a grid slice and its dry-run verdict, in
-    this worker's own cell: ``{"points": (n, 3) [m], "vectors": (n, 3) [N], "verdict"}``."""
+    this worker's own cell with the jack where the live one stands:
+    ``{"points": (n, 3) [m], "vectors": (n, 3) [N], "verdict"}``."""
     from sim.forcefield import ForceField
-    from sim.reference import Reference
+    from sim.generalise import reference_for_cell
 
-    cell = worker_cell()
-    cell.reset()
+    cell = posed_worker_cell(st.sim.cell.fixture_pose)
     _, model = load_model(st, model_id)
-    ff = ForceField(cell, Reference.from_model(model, cell.config.timestep))
+    ff = ForceField(cell, reference_for_cell(model, cell))
     points, vectors = ff.grid()
     return {
         "points": points.tolist(),

@@ -21,12 +21,14 @@ import numpy as np
 from app.errors import Conflict
 from app.schemas import RunIn
 from app.services.core import Core
-from app.services.jobs import Job, worker_cell
-from app.services.models import dry_run_summary, load_model
+from app.services.jobs import Job
+from app.services.models import dry_run_summary, load_model, posed_worker_cell
 from sim.disturbance import Disturbance
 from sim.errors import UnsafeReference
 from sim.evaluation import EvaluationConfig
 from sim.execution import ExecutionConfig, ExecutionResult, Executor
+from sim.fixture import FixturePose
+from sim.generalise import reference_for_cell
 from sim.reference import Reference
 from sim.run_record import RunRecord
 
@@ -76,16 +78,19 @@ class RunService:
         )
         config = ExecutionConfig(use_admittance=body.admittance, evaluation=evaluation)
         session_id = info["session_id"] if body.session is None else st.session_id(body.session)
-        verdict = self._verdict(body.model_id, info, model)
+        pose = st.sim.cell.fixture_pose
+        verdict = self._verdict(body.model_id, info, model, pose)
         if not verdict.get("safe", False) and not body.force:
             raise UnsafeReference(
                 f"the dry run refuses model {body.model_id}: "
                 f"{'; '.join(verdict.get('reasons', [])) or 'unsafe'}; pass force: true to "
                 "execute it anyway"
             )
-        reference = Reference.from_model(model, st.sim.cell.config.timestep)
-        params = {**body.model_dump(), "dry_run": verdict}
+        reference = reference_for_cell(model, st.sim.cell)
+        params = {**body.model_dump(), "dry_run": verdict, "fixture_pose": pose.as_mm_deg()}
         with st.control:
+            if st.sim.cell.fixture_pose != pose:
+                raise Conflict("the jack moved while the run was being prepared; start it again")
             if self._active is not None:
                 raise Conflict(
                     f"run {self._active} is active; one run executes at a time "
@@ -113,7 +118,9 @@ class RunService:
                 else:
                     st.jobs.submit(
                         "run",
-                        lambda job: self._headless(job, run_id, reference, config, disturbance),
+                        lambda job: self._headless(
+                            job, run_id, reference, config, disturbance, pose
+                        ),
                         ref={"run_id": run_id},
                     )
             except BaseException as exc:
@@ -123,10 +130,18 @@ class RunService:
                 raise
         return st.store.runs.get(run_id)
 
-    def _verdict(self, model_id: int, info: dict[str, Any], model: Any) -> dict[str, Any]:
-        verdict = (info.get("metadata") or {}).get("dry_run") or self._st.dry_runs.get(model_id)
+    def _verdict(
+        self, model_id: int, info: dict[str, Any], model: Any, pose: FixturePose
+    ) -> dict[str, Any]:
+        """The dry run's verdict with the jack at ``pose``: the one learning stored (at the
+        default pose), else computed once per model and pose."""
+        stored = (info.get("metadata") or {}).get("dry_run")
+        if stored and pose.is_default:
+            return stored
+        key = (model_id, pose)
+        verdict = self._st.dry_runs.get(key)
         if verdict is None:
-            verdict = self._st.dry_runs[model_id] = dry_run_summary(model)
+            verdict = self._st.dry_runs[key] = dry_run_summary(model, pose)
         return verdict
 
     def _release(self, run_id: int) -> None:
@@ -206,11 +221,13 @@ class RunService:
         reference: Reference,
         config: ExecutionConfig,
         disturbance: Disturbance,
+        pose: FixturePose,
     ) -> dict[str, Any]:
         runs = self._st.store.runs
         try:
             runs.mark_running(run_id)
-            session = Executor(worker_cell(), reference, config).start(disturbance)
+            cell = posed_worker_cell(pose)
+            session = Executor(cell, reference, config).start(disturbance)
             sent, last = 0, time.monotonic()
             while not session.tick():
                 if job.stop_event.is_set():

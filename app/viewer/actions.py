@@ -166,9 +166,10 @@ class StudioActions:
         self.state.model_id = model_id
 
     def show_reference(self) -> int:
-        """Draw the selected model's tube and expected force, and put the preview plug at
-        its start; returns the ellipsoids."""
-        _, model = models.load_model(self.st, self._need_model())
+        """Draw the selected model's tube and expected force where the live jack stands
+        (:func:`app.services.models.model_at_live`), and put the preview plug at its
+        start; returns the ellipsoids."""
+        model = models.model_at_live(self.st, self._need_model())
         self.overlays.show_reference(model.position, model.position_cov, model.force)
         if self.preview is not None:
             self.preview.show(model.t, model.position, self.st.sim.snapshot().state.tcp_quat)
