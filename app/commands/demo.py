@@ -24,6 +24,7 @@ import sys
 import time
 from pathlib import Path
 
+from app.commands._poses import parse_poses
 from sim import Cell, InvalidParameter
 from sim.demonstrator import synthesize
 from sim.fixture import FixturePose, random_fixture_poses
@@ -48,25 +49,7 @@ def _check(args: argparse.Namespace) -> tuple[int, int, float, Path]:
 
 def parse_fixture_poses(text: str) -> list[FixturePose]:
     """``"x_mm,y_mm,yaw_deg;..."`` as poses (offsets from the default pose), each in range."""
-    poses = []
-    for i, item in enumerate(part for part in text.split(";") if part.strip()):
-        fields = item.split(",")
-        try:
-            values = [float(f) for f in fields]
-        except ValueError:
-            values = []
-        if len(values) != 3 or not all(math.isfinite(v) for v in values):
-            raise InvalidParameter(
-                f"--fixture-poses entry {i + 1} ({item.strip()!r}) must be three numbers "
-                '"x_mm,y_mm,yaw_deg"; entries are separated by ";"'
-            )
-        try:
-            poses.append(FixturePose.from_mm_deg(*values))
-        except InvalidParameter as exc:
-            raise InvalidParameter(f"--fixture-poses entry {i + 1}: {exc}") from None
-    if not poses:
-        raise InvalidParameter('--fixture-poses needs at least one "x_mm,y_mm,yaw_deg"')
-    return poses
+    return parse_poses(text, "--fixture-poses")
 
 
 def _poses(args: argparse.Namespace) -> list[FixturePose] | None:

@@ -45,7 +45,7 @@ def main(args: argparse.Namespace) -> int:
     disturbance = disturbance_from_args(args.vibration_hz, args.amplitude_mm, args.shift_mm)
     pose = None
     if getattr(args, "fixture_pose", None) is not None:
-        from app.commands.experiment_generalise import parse_poses
+        from app.commands._poses import parse_poses
 
         poses = parse_poses(args.fixture_pose, "--fixture-pose")
         if len(poses) != 1:
