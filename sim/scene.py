@@ -22,70 +22,17 @@ from __future__ import annotations
 
 import importlib.util
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
+from sim._spec_parts import PLUG_BITS, TABLE_BITS, add_fixture, box
+from sim.geometry import CellGeometry
+
 #: Panda joint torque limits [N m] (Franka's published constants).
 PANDA_TORQUE_LIMITS = np.array([87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0])
 ARM_JOINTS = tuple(f"robot:panda0_joint{i}" for i in range(1, 8))
-
-# Collision bits: plug parts collide with jack parts and the table only.
-_PLUG_BITS = 2
-_JACK_BITS = 2
-_TABLE_BITS = 4
-
-
-@dataclass(frozen=True, kw_only=True)
-class CellGeometry:
-    """Dimensions of the plug, the jack and the fixture [m].
-
-    The plug's cross-section is ``plug_width`` along X by ``plug_height``
-    along Y; the latch tab sits on its +Y face. The jack's opening adds
-    ``clearance`` per side; ``depth`` is the insertion depth from the mouth
-    to the floor. ``plug_mount_yaw`` [rad] turns the plug's adapter on the
-    flange about the flange axis: at 0 the Panda holds the plug pointing down
-    with joint 7 at about 2.34 rad, 0.56 rad below its 2.90 rad limit, so a
-    jack yawed towards -30 deg at the far (-x, +y) corner of its range asks
-    joint 7 for more than it has; pi centres joint 7 (about -0.80 rad).
-    """
-
-    plug_width: float = 0.0117
-    plug_height: float = 0.0080
-    plug_length: float = 0.022
-    plug_mass: float = 0.010
-    clearance: float = 0.0002
-    depth: float = 0.015
-    chamfer: float = 0.0015
-    wall: float = 0.003
-    lip: float = 0.002
-    recess: float = 0.0018
-    tab_width: float = 0.004
-    tab_length: float = 0.0109
-    tab_thickness: float = 0.0006
-    tab_hinge_height: float = 0.002
-    tab_rest_deg: float = 8.0
-    tab_max_deg: float = 12.0
-    tab_stiffness: float = 0.15  # N m / rad
-    friction: float = 0.3
-    solref_timeconst: float = 0.004
-    floor_solref_timeconst: float = 0.015
-    jack_xy: tuple[float, float] = (0.50, 0.0)
-    mouth_height: float = 0.10
-    fixture_mass: float = 2.0
-    fixture_travel: float = 0.02
-    plug_mount_yaw: float = 0.0
-
-    @property
-    def latch_depth(self) -> float:
-        """Depth at which the tab's free end passes below the lip (the click) [m]."""
-        return (
-            self.tab_hinge_height
-            + self.tab_length * math.cos(math.radians(self.tab_rest_deg))
-            + self.lip
-        )
 
 
 def franka_assets_dir() -> Path:
@@ -110,28 +57,6 @@ def _load_panda() -> mujoco.MjSpec:
     spec = mujoco.MjSpec.from_string(xml, assets)
     spec.meshdir = str(root / "meshes")
     return spec
-
-
-def _box(
-    body: mujoco.MjsBody,
-    name: str,
-    half: tuple[float, float, float],
-    pos: tuple[float, float, float],
-    rgba: tuple[float, ...],
-    bits: int,
-    geom_geo: CellGeometry,
-    quat: tuple[float, float, float, float] | None = None,
-) -> mujoco.MjsGeom:
-    g = body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=list(half), pos=list(pos))
-    if quat is not None:
-        g.quat = list(quat)
-    g.rgba = list(rgba)
-    g.contype = bits
-    g.conaffinity = bits
-    g.friction = [geom_geo.friction, 0.005, 0.0001]
-    g.solref = [geom_geo.solref_timeconst, 1.0]
-    g.condim = 3
-    return g
 
 
 def _tune_arm(spec: mujoco.MjSpec) -> mujoco.MjsBody:
@@ -190,13 +115,13 @@ def _add_plug(link7: mujoco.MjsBody, g: CellGeometry) -> None:
     boot.mass = 0.0
     hx, hy, hz = g.plug_width / 2, g.plug_height / 2, g.plug_length / 2
     tip = 0.008 + g.plug_length
-    body = _box(
+    body = box(
         sensor,
         "plug_body",
         (hx, hy, hz),
         (0, 0, tip - hz),
         (0.85, 0.9, 0.95, 0.85),
-        _PLUG_BITS | _TABLE_BITS,
+        PLUG_BITS | TABLE_BITS,
         g,
     )
     body.mass = g.plug_mass
@@ -215,151 +140,16 @@ def _add_plug(link7: mujoco.MjsBody, g: CellGeometry) -> None:
         armature=1e-5,
         limited=True,
     )
-    t = _box(
+    t = box(
         tab,
         "latch_tab",
         (g.tab_width / 2, g.tab_thickness / 2, g.tab_length / 2),
         (0, -g.tab_thickness / 2, -g.tab_length / 2),
         (0.85, 0.9, 0.95, 0.95),
-        _PLUG_BITS,
+        PLUG_BITS,
         g,
     )
     t.mass = 0.0005
-
-
-def _add_fixture(world: mujoco.MjsBody, g: CellGeometry) -> None:
-    """Fixture on a Y slide; the jack's housing (walls, lip, recess, chamfer) on top."""
-    x0, y0 = g.jack_xy
-    fixture = world.add_body(name="fixture", pos=[x0, y0, 0])
-    fixture.add_joint(
-        name="fixture_slide",
-        type=mujoco.mjtJoint.mjJNT_SLIDE,
-        axis=[0, 1, 0],
-        range=[-g.fixture_travel, g.fixture_travel],
-        limited=True,
-        damping=[1.0, 0.0, 0.0],
-    )
-    floor_z = g.mouth_height - g.depth
-    base = _box(
-        fixture,
-        "fixture_base",
-        (0.04, 0.04, floor_z / 2),
-        (0, 0, floor_z / 2),
-        (0.55, 0.57, 0.6, 1),
-        _JACK_BITS,
-        g,
-    )
-    base.mass = g.fixture_mass
-    # The jack's floor (the base's top face) is the plastic end stop: softer,
-    # so that reaching full depth at speed gives a bounded impact force.
-    base.solref = [g.floor_solref_timeconst, 1.0]
-    ox = g.plug_width / 2 + g.clearance  # opening half-width along X
-    oy = g.plug_height / 2 + g.clearance  # opening half-height along Y
-    w, d, mz = g.wall, g.depth, g.mouth_height
-    black = (0.08, 0.08, 0.09, 1)
-    zc = mz - d / 2
-    # Side walls along X (full depth) and the -Y wall.
-    for sx in (-1, 1):
-        _box(
-            fixture,
-            f"jack_wall_x{sx:+d}",
-            (w / 2, oy + w, d / 2),
-            (sx * (ox + w / 2), 0, zc),
-            black,
-            _JACK_BITS,
-            g,
-        )
-    _box(fixture, "jack_wall_y-", (ox, w / 2, d / 2), (0, -(oy + w / 2), zc), black, _JACK_BITS, g)
-    # +Y wall: solid beside the tab's slot; in the slot a lip at the mouth and
-    # a recess behind it where the tab snaps out.
-    slot = g.tab_width / 2 + 0.0005
-    side = (ox - slot) / 2
-    for sx in (-1, 1):
-        _box(
-            fixture,
-            f"jack_wall_y+{sx:+d}",
-            (side, w / 2, d / 2),
-            (sx * (slot + side), oy + w / 2, zc),
-            black,
-            _JACK_BITS,
-            g,
-        )
-    _box(
-        fixture,
-        "jack_lip",
-        (slot, w / 2, g.lip / 2),
-        (0, oy + w / 2, mz - g.lip / 2),
-        black,
-        _JACK_BITS,
-        g,
-    )
-    deep = d - g.lip
-    _box(
-        fixture,
-        "jack_recess",
-        (slot, w / 2, deep / 2),
-        (0, oy + g.recess + w / 2, mz - g.lip - deep / 2),
-        black,
-        _JACK_BITS,
-        g,
-    )
-    # Chamfer: four 45 degree strips around the mouth whose inner faces run
-    # from the opening's edge at the mouth up and out by `chamfer`.
-    c, t = g.chamfer, 0.0005
-    s = c * math.sqrt(2) / 2  # half-length of the slanted face
-    off = c / 2 + t / math.sqrt(2)  # strip centre: slope midpoint moved out by t along the normal
-    zc_ch = mz + c / 2 - t / math.sqrt(2)
-    q_half = math.sin(math.pi / 8), math.cos(math.pi / 8)
-    for sx in (-1, 1):
-        quat = (q_half[1], 0.0, -sx * q_half[0], 0.0)  # rotate about Y
-        _box(
-            fixture,
-            f"jack_chamfer_x{sx:+d}",
-            (s, oy + c, t),
-            (sx * (ox + off), 0, zc_ch),
-            black,
-            _JACK_BITS,
-            g,
-            quat,
-        )
-    for sy in (-1, 1):
-        quat = (q_half[1], sy * q_half[0], 0.0, 0.0)  # rotate about X
-        _box(
-            fixture,
-            f"jack_chamfer_y{sy:+d}",
-            (ox + c, s, t),
-            (0, sy * (oy + off), zc_ch),
-            black,
-            _JACK_BITS,
-            g,
-            quat,
-        )
-    # Top plate around the chamfer (the flat face a misaligned plug lands on).
-    ring = 0.012
-    for sx in (-1, 1):
-        _box(
-            fixture,
-            f"jack_top_x{sx:+d}",
-            (ring / 2, oy + c + ring, 0.002),
-            (sx * (ox + c + ring / 2), 0, mz + c - 0.002),
-            black,
-            _JACK_BITS,
-            g,
-        )
-    for sy in (-1, 1):
-        _box(
-            fixture,
-            f"jack_top_y{sy:+d}",
-            (ox + c, ring / 2, 0.002),
-            (0, sy * (oy + c + ring / 2), mz + c - 0.002),
-            black,
-            _JACK_BITS,
-            g,
-        )
-    fixture.add_site(name="jack_mouth", pos=[0, 0, mz], size=[0.001, 0, 0])
-    spec = fixture
-    del spec
-    world.add_site(name="fixture_home", pos=[x0, y0, mz], size=[0.001, 0, 0])
 
 
 def build_spec(geometry: CellGeometry | None = None, timestep: float = 0.001) -> mujoco.MjSpec:
@@ -374,11 +164,11 @@ def build_spec(geometry: CellGeometry | None = None, timestep: float = 0.001) ->
     link7 = _tune_arm(spec)
     _add_plug(link7, g)
     world = spec.worldbody
-    table = _box(
-        world, "table", (0.6, 0.6, 0.02), (0.3, 0, -0.02), (0.45, 0.36, 0.28, 1), _TABLE_BITS, g
+    table = box(
+        world, "table", (0.6, 0.6, 0.02), (0.3, 0, -0.02), (0.45, 0.36, 0.28, 1), TABLE_BITS, g
     )
-    table.contype = _TABLE_BITS
-    _add_fixture(world, g)
+    table.contype = TABLE_BITS
+    add_fixture(world, g)
     spec.add_actuator(
         name="fixture_slide",
         target="fixture_slide",
