@@ -5,9 +5,12 @@
 with the cell's scene and the simulation thread, and, on a store without any
 demonstration, synthesises the "sample" session's six scripted
 demonstrations in the background (``/api/health`` answers meanwhile and
-reports their progress). On shutdown it stops them in reverse order: jobs,
-the simulation thread (an executing run ends ``stopped``, an open recording
-is kept), the writer (every queued write lands), viser, the store.
+reports their progress). The job lanes get a pool of worker processes
+(:mod:`app.services.workers`, started on first use) for their heavy work, so
+the simulation thread's process keeps its GIL. On shutdown it stops them in
+reverse order: jobs (then their worker processes), the simulation thread
+(an executing run ends ``stopped``, an open recording is kept), the writer
+(every queued write lands), viser, the store.
 
 This is the one module that knows every room of ``app``: the settings, the
 store, the live cell, the services and both web front doors (``api``,
@@ -31,6 +34,7 @@ from app.live import SimThread
 from app.services.jobs import Jobs, StoreWriter
 from app.services.sample import first_start, start_sample
 from app.services.studio import Studio
+from app.services.workers import WorkerPool
 from app.settings import SAMPLE_ENV, TOKEN_ENV, Settings
 from app.store import SAMPLE_SESSION, Store
 
@@ -60,11 +64,22 @@ def _build(settings: Settings, store: Store) -> Studio:
         store=store,
         sim=SimThread(cell, scene),
         writer=StoreWriter(),
-        jobs=Jobs(),
+        jobs=Jobs(workers=_worker_pool()),
         scene=scene,
         viser_server=viser_server,
         viser_url=viser_url,
     )
+
+
+#: Niceness added to the worker processes: the live simulation thread keeps its core.
+WORKER_NICE = 10
+
+
+def _worker_pool() -> WorkerPool:
+    """The processes that learning, headless runs, experiments and sweeps run in (one
+    per core, started on first use, each building its cell once); closed at shutdown
+    by ``Jobs.shutdown``."""
+    return WorkerPool(nice=WORKER_NICE, warm="app.services.worker_tasks:warm")
 
 
 def _stop(st: Studio) -> None:

@@ -20,6 +20,7 @@ from app.api import (
     recordings,
     runs,
     sessions,
+    sweeps,
     system,
     teach,
 )
@@ -34,6 +35,7 @@ ROUTERS: tuple[APIRouter, ...] = (
     runs.router,
     experiments.router,
     jobs.router,
+    sweeps.router,
 )
 
 __all__ = ["ROUTERS"]
@@ -51,7 +53,14 @@ _ERRORS = {
     503: "the studio is starting or stopping, or the store cannot be written",
 }
 _READ_ERRORS = (404, 422, 503)
-_JOB_PATHS = ("/api/models", "/api/demos/synthesize", "/api/runs", "/api/experiments/vibration")
+_JOB_PATHS = (
+    "/api/models",
+    "/api/demos/synthesize",
+    "/api/runs",
+    "/api/experiments/vibration",
+    "/api/sweeps",
+    "/api/sweeps/{sweep_id}/resume",
+)
 
 
 def _document_errors(routers: tuple[APIRouter, ...]) -> None:

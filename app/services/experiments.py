@@ -3,8 +3,9 @@
 Each experiment is a row of kind ``experiment`` in the runs table: ``queued``
 -> ``running`` (with progress) -> ``succeeded`` with the table rows as its
 outcome and every insertion's traces (named ``f<freq>_<controller>.<trace>``),
-or ``failed``; a crash leaves it ``interrupted``. The insertions run headless,
-each in its own cell, never in the live one.
+or ``failed``; a crash leaves it ``interrupted``. The insertions run headless
+in a worker process (:mod:`app.services.worker_tasks`), never in the live
+cell; this process writes what they give back.
 """
 
 from __future__ import annotations
@@ -17,14 +18,14 @@ from app.services.core import Core
 from app.services.jobs import Job
 from app.services.models import load_model
 from app.services.runs import run_out
+from app.services.worker_tasks import model_arrays
+from app.services.workers import run_task
 
 __all__ = ["start_vibration"]
 
 
 def _vibration(st: Core, job: Job, run_id: int, model: Any, body: VibrationIn) -> Any:
-    from sim.experiments import vibration_experiment
-    from sim.reference import Reference
-
+    """The insertions in a worker process; progress and the result are written here."""
     runs = st.store.runs
     last = [0.0]
 
@@ -32,24 +33,26 @@ def _vibration(st: Core, job: Job, run_id: int, model: Any, body: VibrationIn) -
         job.report(fraction, "inserting")
         if time.monotonic() - last[0] > 0.25 and fraction < 1.0:
             last[0] = time.monotonic()
-            runs.update_progress(run_id, fraction)
+            st.writer.submit(runs.update_progress, run_id, fraction)
 
     try:
         runs.mark_running(run_id)
-        reference = Reference.from_model(model, st.sim.cell.config.timestep)
-        result = vibration_experiment(
-            reference,
-            freqs=tuple(body.freqs_hz),
-            amplitude=body.amplitude_mm * 1e-3,
-            progress=progress,
-            workers=1,
+        payload = {
+            "model": model_arrays(model),
+            "freqs": tuple(body.freqs_hz),
+            "amplitude": body.amplitude_mm * 1e-3,
+        }
+        result = run_task(
+            st.jobs.workers,
+            "app.services.worker_tasks:vibration",
+            payload,
+            on_progress=progress,
+            stop=job.stop_event,
         )
-        traces = {}
-        for (freq, ctrl), res in result["results"].items():  # type: ignore[union-attr]
-            for name, arr in res.record.traces.items():
-                traces[f"f{freq:g}_{ctrl}.{name}"] = arr
         outcome = {"rows": result["rows"], "amplitude_m": result["amplitude_m"]}
-        runs.finish(run_id, "succeeded", outcome=outcome, traces=traces)
+        st.writer.call(
+            lambda: runs.finish(run_id, "succeeded", outcome=outcome, traces=result["traces"])
+        )
         return {"run_id": run_id, "rows": result["rows"]}
     except BaseException as exc:
         if runs.get(run_id)["active"]:

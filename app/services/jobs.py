@@ -4,11 +4,15 @@
   they were submitted. The simulation thread hands it recording chunks and run
   events (``submit`` never blocks), so an fsync never stalls real time, and a
   recording's ``finish`` always lands after its last chunk.
-* :class:`Jobs`: named lanes ("learn", "synth", "run", "experiment"), each a
-  small thread pool with a bounded queue; a lane that is full answers
+* :class:`Jobs`: named lanes ("learn", "synth", "run", "experiment", "sweep"),
+  each a small thread pool with a bounded queue; a lane that is full answers
   :class:`~app.errors.Busy` (429 with ``Retry-After``: nothing was started,
   no thread is added). Every :class:`Job` carries a stage and a
-  progress fraction that the API reports while it works.
+  progress fraction that the API reports while it works. A lane's thread
+  only waits: the heavy part of learning, headless runs, experiments and
+  sweeps runs in :attr:`Jobs.workers`, a pool of worker processes
+  (:mod:`app.services.workers`), so that it never holds the GIL of the live
+  simulation thread; the results come back here and this process writes them.
 
 Worker threads that need a simulated cell (headless runs, synthesis, dry
 runs) use :func:`worker_cell`: one :class:`~sim.cell.Cell` per thread, never
@@ -28,6 +32,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from app.errors import Busy, ServiceUnavailable
+from app.services.workers import WorkerPool
 
 log = logging.getLogger("lfd_studio.jobs")
 
@@ -107,7 +112,7 @@ class Job:
 
     Attributes:
         id: unique within this server process.
-        kind: the lane ("learn", "synth", "run", "experiment").
+        kind: the lane ("learn", "synth", "run", "experiment", "sweep").
         status: "queued", "running", "done", "failed" or "cancelled".
         stage: free text of the current stage; progress: 0 to 1.
         result: JSON-ready result once done; error: the message once failed.
@@ -162,6 +167,7 @@ LANES: dict[str, tuple[int, int]] = {
     "synth": (1, 4),
     "run": (1, 0),
     "experiment": (1, 0),
+    "sweep": (1, 2),
 }
 
 
@@ -170,9 +176,17 @@ KEEP_FINISHED = 200
 
 
 class Jobs:
-    """Bounded background lanes; see the module docstring."""
+    """Bounded background lanes; see the module docstring.
 
-    def __init__(self, lanes: dict[str, tuple[int, int]] | None = None) -> None:
+    Attributes:
+        workers: the worker processes the lanes hand their heavy work to (None: the
+            work runs in the lane's thread), closed by :meth:`shutdown`.
+    """
+
+    def __init__(
+        self, lanes: dict[str, tuple[int, int]] | None = None, *, workers: WorkerPool | None = None
+    ) -> None:
+        self.workers = workers
         self._lanes = dict(lanes or LANES)
         self._pools = {
             name: ThreadPoolExecutor(max_workers=workers, thread_name_prefix=f"lfd-{name}")
@@ -281,3 +295,5 @@ class Jobs:
                     job.future.result(max(0.0, deadline - time.monotonic()))
                 except BaseException:  # noqa: BLE001, S110 - already recorded on the job
                     pass
+        if self.workers is not None:
+            self.workers.close()

@@ -1,9 +1,10 @@
 """The model service: learn a reference (SMMD-DTW + GMM/GMR) from demonstrations, read it.
 
-Learning runs in the "learn" job lane: the model row is ``learning`` from the
-start (a crash leaves it ``interrupted`` at the next start), then ``ready``
-with its arrays, quality report and force-field dry-run verdict, or
-``failed`` with the reason.
+Learning runs in the "learn" job lane, whose thread hands the work to a
+worker process (:mod:`app.services.worker_tasks`) and writes the result: the
+model row is ``learning`` from the start (a crash leaves it ``interrupted`` at
+the next start), then ``ready`` with its arrays, quality report and
+force-field dry-run verdict, or ``failed`` with the reason.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from app.errors import Conflict, Unprocessable
 from app.schemas import LearnIn
 from app.services.core import Core
 from app.services.jobs import Job, worker_cell
+from app.services.workers import run_task
 from learning import LearnConfig, LearnedModel, LearningError
 
 #: Longest a ``wait: true`` request waits for learning [s].
@@ -35,16 +37,19 @@ def dry_run_summary(model: Any) -> dict[str, Any]:
 
 
 def _learn(st: Core, job: Job, model_id: int, demo_ids: list[int], cfg: LearnConfig) -> Any:
-    from learning import learn
-
+    """Learning and its dry run in a worker process (this thread waits and writes)."""
     models = st.store.models
     try:
         job.report(0.0, "loading")
         demos = [st.store.demonstrations.get(i)[1] for i in demo_ids]
-        model = learn(demos, config=cfg, progress=lambda stage, f: job.report(f, stage))
-        job.report(0.0, "dry_run")
-        verdict = dry_run_summary(model)
-        models.save_ready(model_id, model.to_arrays(), {**model.metadata(), "dry_run": verdict})
+        out = run_task(
+            st.jobs.workers,
+            "app.services.worker_tasks:learn",
+            {"demos": demos, "config": cfg},
+            on_progress=lambda p: job.report(p["fraction"], p["stage"]),
+            stop=job.stop_event,
+        )
+        models.save_ready(model_id, out["arrays"], {**out["metadata"], "dry_run": out["dry_run"]})
     except BaseException as exc:
         reason = str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
         models.mark_failed(model_id, reason)

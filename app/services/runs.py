@@ -5,15 +5,16 @@ the simulation thread ticks its :class:`~sim.execution.RunSession` at wall
 clock pace, so it is visible in the 3-D view, and reports events, progress
 and the final record through :class:`RunService` (a
 :class:`~app.live.RunListener`) to the store writer. A headless run
-(``realtime: false``) executes as fast as the CPU allows in a worker's own
-cell. Either way the run row is ``queued``/``running`` until it ends; a
-crash leaves it ``interrupted`` at the next start.
+(``realtime: false``) executes as fast as the CPU allows in a worker
+process's own cell (:mod:`app.services.worker_tasks`), whose events and
+progress come back to this process. Either way the run row is
+``queued``/``running`` until it ends; a crash leaves it ``interrupted`` at the
+next start.
 """
 
 from __future__ import annotations
 
 import threading
-import time
 from typing import Any
 
 import numpy as np
@@ -21,18 +22,18 @@ import numpy as np
 from app.errors import Conflict
 from app.schemas import RunIn
 from app.services.core import Core
-from app.services.jobs import Job, worker_cell
+from app.services.jobs import Job
 from app.services.models import dry_run_summary, load_model
+from app.services.worker_tasks import model_arrays
+from app.services.workers import run_task
 from sim.disturbance import Disturbance
 from sim.errors import UnsafeReference
 from sim.evaluation import EvaluationConfig
-from sim.execution import ExecutionConfig, ExecutionResult, Executor
+from sim.execution import ExecutionConfig, ExecutionResult
 from sim.reference import Reference
 from sim.run_record import RunRecord
 
 _STATUS = {"success": "succeeded", "failed": "failed", "stopped": "stopped"}
-#: Headless runs write their progress at most this often [s].
-_PROGRESS_PERIOD_S = 0.25
 
 
 def _event_rows(events: list[dict[str, Any]]) -> list[tuple[float, str, str, dict[str, Any]]]:
@@ -104,9 +105,10 @@ class RunService:
                     st.sim.start_run(run_id, reference, config, disturbance, self)
                     st.writer.submit(st.store.runs.mark_running, run_id)
                 else:
+                    arrays = model_arrays(model)
                     st.jobs.submit(
                         "run",
-                        lambda job: self._headless(job, run_id, reference, config, disturbance),
+                        lambda job: self._headless(job, run_id, arrays, config, disturbance),
                         ref={"run_id": run_id},
                     )
             except BaseException as exc:
@@ -196,29 +198,34 @@ class RunService:
         self,
         job: Job,
         run_id: int,
-        reference: Reference,
+        model: Any,
         config: ExecutionConfig,
         disturbance: Disturbance,
     ) -> dict[str, Any]:
-        runs = self._st.store.runs
+        """A headless run in a worker process; its events and progress come back here
+        and go through the store writer (in order), then the result."""
+        st, runs = self._st, self._st.store.runs
+        sent = [0]
+
+        def on_progress(p: dict[str, Any]) -> None:
+            job.report(p["progress"], p["phase"])
+            if p["events"]:
+                st.writer.submit(self._store_events, run_id, p["events"])
+                sent[0] += len(p["events"])
+            st.writer.submit(runs.update_progress, run_id, p["progress"])
+
         try:
             runs.mark_running(run_id)
-            session = Executor(worker_cell(), reference, config).start(disturbance)
-            sent, last = 0, time.monotonic()
-            while not session.tick():
-                if job.stop_event.is_set():
-                    session.request_stop("stopped by the user")
-                events = session.rec.events
-                if len(events) > sent:
-                    self._store_events(run_id, events[sent:])
-                    sent = len(events)
-                if time.monotonic() - last >= _PROGRESS_PERIOD_S:
-                    last = time.monotonic()
-                    job.report(session.progress, session.phase)
-                    runs.update_progress(run_id, session.progress)
-            result = session.result()
-            self._store_events(run_id, result.record.events[sent:])
-            self._finish(run_id, result)
+            payload = {"model": model, "config": config, "disturbance": disturbance}
+            result: ExecutionResult = run_task(
+                st.jobs.workers,
+                "app.services.worker_tasks:headless_run",
+                payload,
+                on_progress=on_progress,
+                stop=job.stop_event,
+            )
+            st.writer.call(self._store_events, run_id, result.record.events[sent[0] :])
+            st.writer.call(self._finish, run_id, result)
             return {"run_id": run_id, "outcome": result.outcome}
         except BaseException as exc:
             if runs.get(run_id)["active"]:

@@ -113,8 +113,43 @@ def _v0_to_v1(conn: sqlite3.Connection) -> None:
             conn.execute(statement)
 
 
+_V2 = """
+CREATE TABLE sweeps (
+    id INTEGER PRIMARY KEY,
+    session_id INTEGER NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+    model_id INTEGER REFERENCES models(id) ON DELETE SET NULL,
+    design TEXT NOT NULL,
+    backend TEXT NOT NULL,
+    cases INTEGER NOT NULL CHECK (cases >= 1),
+    status TEXT NOT NULL CHECK (status IN
+        ('queued', 'running', 'succeeded', 'failed', 'stopped', 'interrupted')),
+    error TEXT,
+    created REAL NOT NULL,
+    started REAL,
+    finished REAL
+);
+CREATE INDEX sweeps_session ON sweeps(session_id);
+CREATE INDEX sweeps_status ON sweeps(status);
+CREATE TABLE sweep_cases (
+    sweep_id INTEGER NOT NULL REFERENCES sweeps(id) ON DELETE CASCADE,
+    idx INTEGER NOT NULL CHECK (idx >= 0),
+    outcome TEXT NOT NULL,
+    row TEXT NOT NULL,
+    created REAL NOT NULL,
+    PRIMARY KEY (sweep_id, idx)
+);
+"""
+
+
+def _v1_to_v2(conn: sqlite3.Connection) -> None:
+    """Robustness sweeps: one ``sweeps`` row per design, one ``sweep_cases`` row per case."""
+    for statement in _V2.split(";"):
+        if statement.strip():
+            conn.execute(statement)
+
+
 #: ``MIGRATIONS[v]`` upgrades a database from version ``v`` to ``v + 1``.
-MIGRATIONS: tuple[Callable[[sqlite3.Connection], None], ...] = (_v0_to_v1,)
+MIGRATIONS: tuple[Callable[[sqlite3.Connection], None], ...] = (_v0_to_v1, _v1_to_v2)
 
 #: The schema version this code reads and writes.
 SCHEMA_VERSION = len(MIGRATIONS)
@@ -130,6 +165,8 @@ TABLES = (
     "runs",
     "run_traces",
     "events",
+    "sweeps",
+    "sweep_cases",
 )
 
 

@@ -37,6 +37,7 @@ from app.store.errors import StoreBusy, StoreCorrupt, StoreReadOnly, StoreUnavai
 from app.store.models import Models, interrupt_learning
 from app.store.runs import Runs, interrupt_runs
 from app.store.sessions import Sessions
+from app.store.sweeps import Sweeps, interrupt_sweeps
 
 try:
     import fcntl
@@ -76,15 +77,18 @@ class Recovery:
         models: models that were ``learning``, now ``interrupted``.
         runs: runs that were queued or running, now ``interrupted`` (each with
             an ``interrupted`` event).
+        sweeps: sweeps that were queued or running, now ``interrupted`` (their
+            finished cases kept).
     """
 
     demonstrations: tuple[int, ...] = ()
     discarded: tuple[int, ...] = ()
     models: tuple[int, ...] = ()
     runs: tuple[int, ...] = ()
+    sweeps: tuple[int, ...] = ()
 
     def __bool__(self) -> bool:
-        return any((self.demonstrations, self.discarded, self.models, self.runs))
+        return any((self.demonstrations, self.discarded, self.models, self.runs, self.sweeps))
 
     def as_dict(self) -> dict[str, list[int]]:
         return {k: list(v) for k, v in asdict(self).items()}
@@ -149,7 +153,7 @@ class Store:
     """The studio's persistent state. Thread-safe: share one instance between threads.
 
     Open with :meth:`Store.open`; use the tables through :attr:`sessions`,
-    :attr:`demonstrations`, :attr:`models` and :attr:`runs`; close with
+    :attr:`demonstrations`, :attr:`models`, :attr:`runs` and :attr:`sweeps`; close with
     :meth:`close` (or use it as a context manager). Every error is a
     :class:`~app.store.errors.StoreError`.
     """
@@ -163,6 +167,7 @@ class Store:
         self.demonstrations = Demonstrations(db)
         self.models = Models(db)
         self.runs = Runs(db)
+        self.sweeps = Sweeps(db)
         #: What the recovery at open marked (empty when read-only or nothing was left over).
         self.recovery = Recovery()
 
@@ -293,4 +298,5 @@ def _recover(conn: Any) -> Recovery:
         discarded=tuple(discarded),
         models=tuple(interrupt_learning(conn)),
         runs=tuple(interrupt_runs(conn)),
+        sweeps=tuple(interrupt_sweeps(conn)),
     )

@@ -120,7 +120,7 @@ def test_open_creates_folder_and_reopen_keeps_rows(tmp_path: Path) -> None:
     folder = tmp_path / "a" / "b"
     with Store.open(folder) as store:
         assert (folder / DB_NAME).is_file()
-        assert store.schema_version == SCHEMA_VERSION == 1
+        assert store.schema_version == SCHEMA_VERSION == 2
         sid = store.sessions.ensure()
         store.demonstrations.add(sid, _demo())
         run = store.runs.create(sid)
@@ -486,6 +486,7 @@ def test_unfinished_recordings_after_close(tmp_path: Path) -> None:
             "discarded": [one_sample, empty],
             "models": [],
             "runs": [],
+            "sweeps": [],
         }
         assert [d["id"] for d in store.demonstrations.list()] == [kept]
         assert store.demonstrations.get(kept)[1].samples == 2 * CHUNK

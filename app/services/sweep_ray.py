@@ -1,0 +1,132 @@
+"""The ``ray`` sweep backend: cases as tasks on Ray actors, one actor per CPU.
+
+Each actor builds its cell once (like a pool worker) and runs
+:func:`app.services.worker_tasks.sweep_case`; the model's arrays go to the
+object store once (``ray.put``) and each actor resamples the reference once.
+With an address (``ray_address``, else ``$LFD_STUDIO_RAY_ADDRESS``; ``auto``
+as Ray defines it) the sweep joins that cluster, whose nodes must have
+lfd-studio installed (``pip install 'lfd-studio[ray]'``); without one a local
+Ray starts for the run and stops after it. An actor that dies costs its case
+one retry on a fresh actor; a stop kills the actors (running cases end at once).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import logging
+import os
+from collections import deque
+from typing import Any
+
+from app.services.sweep_run import ATTEMPTS, CaseDone, SweepRun, model_key
+from app.services.workers import TaskContext, default_workers
+from sim.errors import InvalidParameter
+from sim.sweep import Case, error_row
+
+__all__ = ["ADDRESS_ENV", "available", "run_ray"]
+
+#: The environment variable naming the Ray cluster to join.
+ADDRESS_ENV = "LFD_STUDIO_RAY_ADDRESS"
+
+
+def available() -> bool:
+    """Whether the ``ray`` extra is installed."""
+    return importlib.util.find_spec("ray") is not None
+
+
+def require() -> None:
+    """Raise :class:`InvalidParameter` naming the extra when ``ray`` is missing."""
+    if not available():
+        raise InvalidParameter(
+            "the ray backend needs the ray package: pip install 'lfd-studio[ray]'; "
+            "or use backend 'process' (the default) or 'serial'"
+        )
+
+
+class _SweepActor:
+    """A Ray actor holding one cell (the class is made remote in :func:`run_ray`)."""
+
+    def __init__(self) -> None:
+        from app.services import worker_tasks
+
+        worker_tasks.warm()
+
+    def run(self, key: str, model: dict[str, Any], case: dict[str, Any]) -> Any:
+        from app.services import worker_tasks
+
+        payload = {"key": key, "model": model, "case": case}
+        return worker_tasks.sweep_case(payload, TaskContext(None, None))
+
+    def pid(self) -> int:
+        return os.getpid()
+
+
+def _connect(run: SweepRun) -> bool:
+    """Join or start Ray; True when this call started it (and must shut it down)."""
+    import ray
+
+    if ray.is_initialized():
+        return False
+    address = run.ray_address or os.environ.get(ADDRESS_ENV) or None
+    quiet: dict[str, Any] = {"log_to_driver": False, "logging_level": logging.WARNING}
+    if address:
+        ray.init(address=address, **quiet)
+    else:
+        ray.init(num_cpus=run.workers or default_workers(), include_dashboard=False, **quiet)
+    return True
+
+
+def run_ray(run: SweepRun) -> list[dict[str, Any]]:
+    """Run ``run.cases`` on Ray; the rows of the finished cases (any order)."""
+    require()
+    import ray
+    from ray.exceptions import RayActorError, RayTaskError
+
+    started = _connect(run)
+    actor_cls = ray.remote(num_cpus=1, max_restarts=0)(_SweepActor)
+    actors: list[Any] = []
+    rows: list[dict[str, Any]] = []
+    try:
+        n = run.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+        n = min(n, max(1, len(run.cases)))
+        key, model_ref = model_key(run.model), ray.put(run.model)
+        actors = [actor_cls.remote() for _ in range(n)]
+        idle, queue = list(actors), deque((case, 1) for case in run.cases)
+        inflight: dict[Any, tuple[Any, Case, int]] = {}
+        while queue or inflight:
+            if run.stopped():
+                break
+            while idle and queue:
+                actor = idle.pop()
+                case, attempt = queue.popleft()
+                ref = actor.run.remote(key, model_ref, case.as_dict())
+                inflight[ref] = (actor, case, attempt)
+            ready, _ = ray.wait(list(inflight), num_returns=1, timeout=0.1)
+            for ref in ready:
+                actor, case, attempt = inflight.pop(ref)
+                try:
+                    row, compute_s = ray.get(ref)
+                except RayActorError as exc:  # the actor's process died
+                    fresh = actor_cls.remote()
+                    actors.append(fresh)
+                    idle.append(fresh)
+                    if attempt < ATTEMPTS:
+                        queue.appendleft((case, attempt + 1))
+                        continue
+                    reason = f"the worker died {attempt} times running this case ({exc})"
+                    run.emit(CaseDone(row=error_row(case, reason), compute_s=0.0), rows)
+                    continue
+                except RayTaskError as exc:
+                    idle.append(actor)
+                    cause = exc.cause if exc.cause is not None else exc
+                    row = error_row(case, f"{type(cause).__name__}: {cause}")
+                    run.emit(CaseDone(row=row, compute_s=0.0, attempts=attempt), rows)
+                    continue
+                idle.append(actor)
+                run.emit(CaseDone(row=row, compute_s=compute_s, attempts=attempt), rows)
+    finally:
+        for actor in actors:
+            ray.kill(actor)
+        if started:
+            ray.shutdown()
+    return rows

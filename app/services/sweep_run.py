@@ -1,0 +1,70 @@
+"""What a sweep backend is given (:class:`SweepRun`) and hands back (:class:`CaseDone`)."""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from app.services.workers import WorkerPool
+from sim.sweep import Case
+
+__all__ = ["ATTEMPTS", "SWEEP_PRIORITY", "CaseDone", "SweepRun", "model_key"]
+
+#: Times a case is tried when its worker dies.
+ATTEMPTS = 2
+#: Priority of sweep cases in a shared pool (after interactive work at 0).
+SWEEP_PRIORITY = 1
+OnRow = Callable[["CaseDone"], None]
+
+
+@dataclass(frozen=True, kw_only=True)
+class CaseDone:
+    """A finished case: its row, the seconds its simulation took, how often it was tried."""
+
+    row: dict[str, Any]
+    compute_s: float
+    attempts: int = 1
+
+
+@dataclass(kw_only=True)
+class SweepRun:
+    """What a backend needs: the model's arrays, the cases, the listeners.
+
+    Attributes:
+        model: t, position, position_cov, force, force_cov arrays of the model.
+        cases: the cases to run (any subset of a design).
+        on_row: called for each finished case (in the calling thread).
+        should_stop: polled; True drops what has not finished.
+        workers: processes (process) or actors (ray); None: one per core.
+        pool: a running pool to use (process); None starts one for this run.
+        ray_address: a cluster to join (ray); None starts a local one.
+    """
+
+    model: dict[str, np.ndarray]
+    cases: Sequence[Case]
+    on_row: OnRow | None = None
+    should_stop: Callable[[], bool] | None = None
+    workers: int | None = None
+    pool: WorkerPool | None = None
+    ray_address: str | None = None
+
+    def stopped(self) -> bool:
+        return self.should_stop is not None and self.should_stop()
+
+    def emit(self, done: CaseDone, rows: list[dict[str, Any]]) -> None:
+        rows.append(done.row)
+        if self.on_row is not None:
+            self.on_row(done)
+
+
+def model_key(model: dict[str, np.ndarray]) -> str:
+    """A short digest of the model's arrays (workers cache its reference by it)."""
+    h = hashlib.sha1(usedforsecurity=False)
+    for name in sorted(model):
+        arr = np.ascontiguousarray(model[name])
+        h.update(name.encode() + str(arr.shape).encode() + arr.tobytes())
+    return h.hexdigest()[:16]

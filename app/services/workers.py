@@ -1,0 +1,419 @@
+"""Worker processes: heavy jobs run outside the process of the live simulation thread.
+
+A :class:`WorkerPool` keeps up to ``workers`` processes (the ``spawn`` start
+method: the server has threads, so ``fork`` is unsafe), started lazily when
+work arrives. Each runs one task at a time, a ``"module:function"`` called
+as ``fn(payload, ctx)`` with a :class:`TaskContext` for progress and stop
+requests, and keeps what it builds (its cell, resampled references) from task
+to task. Results and progress come back over a pipe to the caller's process,
+which alone writes the store.
+
+Faults: a worker that dies fails its task with :class:`WorkerDied` (the caller
+decides whether to retry) and is replaced; a worker notices that its parent
+died (SIGKILL) within half a second and exits, so no orphan keeps computing.
+Tasks wait in a priority queue (lower first, then submission order), so a
+learning job is not stuck behind a sweep's thousand queued cases.
+"""
+
+from __future__ import annotations
+
+import heapq
+import importlib
+import itertools
+import logging
+import multiprocessing as mp
+import os
+import pickle
+import signal
+import threading
+import time
+from collections.abc import Callable
+from concurrent.futures import Future
+from concurrent.futures import TimeoutError as FutureTimeout
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection, wait
+from typing import Any
+
+log = logging.getLogger("lfd_studio.workers")
+
+__all__ = [
+    "PoolClosed",
+    "TaskContext",
+    "TaskHandle",
+    "WorkerDied",
+    "WorkerPool",
+    "default_workers",
+    "run_task",
+]
+
+#: Consecutive workers dying before "ready" after which queued tasks fail instead.
+_MAX_START_FAILURES = 3
+
+
+def default_workers() -> int:
+    """One worker per core this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+class WorkerDied(RuntimeError):
+    """The worker process running a task died (killed, out of memory, crashed)."""
+
+
+class PoolClosed(RuntimeError):
+    """The pool was closed before the task ran."""
+
+
+class TaskContext:
+    """What a task sees of its caller: :meth:`progress` and :meth:`stopped`."""
+
+    def __init__(
+        self, send: Callable[[Any], None] | None, stopped: Callable[[], bool] | None
+    ) -> None:
+        self._send, self._stopped = send, stopped
+
+    def progress(self, data: Any) -> None:
+        """Report progress (any picklable value; the caller's ``on_progress`` gets it)."""
+        if self._send is not None:
+            self._send(data)
+
+    def stopped(self) -> bool:
+        """Whether the caller asked this task to stop (poll it between steps)."""
+        return self._stopped is not None and self._stopped()
+
+
+def call(fn_path: str, payload: Any, ctx: TaskContext) -> Any:
+    module, _, name = fn_path.partition(":")
+    return getattr(importlib.import_module(module), name)(payload, ctx)
+
+
+@dataclass(eq=False)
+class TaskHandle:
+    """A submitted task: its future, and :meth:`abort` to ask it to stop."""
+
+    id: int
+    fn: str
+    payload: Any
+    priority: int
+    on_progress: Callable[[Any], None] | None
+    future: Future[Any] = field(default_factory=Future)
+    pool: WorkerPool | None = None
+    worker: _Worker | None = None
+
+    def abort(self) -> None:
+        """Queued: dropped (its future is cancelled); running: the task's ``ctx.stopped()``
+        turns true."""
+        if self.pool is not None:
+            self.pool._abort(self)  # noqa: SLF001 - the pool's own handle
+
+
+@dataclass(eq=False)
+class _Worker:
+    proc: Any
+    conn: Connection
+    abort: Any
+    ready: bool = False
+    task: TaskHandle | None = None
+
+
+class WorkerPool:
+    """Up to ``workers`` worker processes; see the module docstring.
+
+    Args:
+        workers: the most processes (default: one per core).
+        nice: added to the workers' scheduling niceness (the server uses 10, so
+            the live simulation thread keeps its core).
+        warm: a ``"module:function"`` each worker calls once at start (builds its cell).
+    """
+
+    def __init__(self, workers: int | None = None, *, nice: int = 0, warm: str | None = None):
+        self.size = max(1, int(workers or default_workers()))
+        self._nice, self._warm = nice, warm
+        self._ctx = mp.get_context("spawn")
+        self._lock = threading.Lock()
+        self._queue: list[tuple[int, int, TaskHandle]] = []
+        self._ids = itertools.count(1)
+        self._workers: list[_Worker] = []
+        self._closed = False
+        self._start_failures = 0
+        self._wake_r, self._wake_w = os.pipe()
+        self._thread = threading.Thread(target=self._loop, name="lfd-worker-pool", daemon=True)
+        self._thread.start()
+
+    # -- the caller's side ---------------------------------------------------------
+
+    def submit(
+        self,
+        fn: str,
+        payload: Any,
+        *,
+        priority: int = 0,
+        on_progress: Callable[[Any], None] | None = None,
+    ) -> TaskHandle:
+        """Queue ``fn(payload, ctx)``; ``on_progress`` is called in the pool's thread."""
+        handle = TaskHandle(next(self._ids), fn, payload, priority, on_progress, pool=self)
+        with self._lock:
+            if self._closed:
+                raise PoolClosed("the worker pool is closed; no new work")
+            heapq.heappush(self._queue, (priority, handle.id, handle))
+        self._wake()
+        return handle
+
+    @property
+    def pids(self) -> list[int]:
+        """Process ids of the live workers."""
+        with self._lock:
+            return [w.proc.pid for w in self._workers if w.proc.pid is not None]
+
+    def busy_pids(self) -> list[int]:
+        """Process ids of the workers running a task now."""
+        with self._lock:
+            return [w.proc.pid for w in self._workers if w.task is not None]
+
+    def close(self, timeout: float = 10.0) -> None:
+        """Fail queued tasks, stop running ones, end every worker. Idempotent."""
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+            queued = [h for _, _, h in self._queue]
+            self._queue.clear()
+            workers = list(self._workers)
+        for handle in queued:
+            handle.future.set_exception(PoolClosed("the worker pool closed before the task ran"))
+        for w in workers:
+            if w.task is not None:
+                w.abort.value = w.task.id
+            try:
+                w.conn.send(("stop",))
+            except (OSError, ValueError):
+                pass
+        deadline = time.monotonic() + timeout
+        for w in workers:
+            w.proc.join(max(0.1, deadline - time.monotonic()))
+            if w.proc.is_alive():
+                w.proc.kill()
+                w.proc.join(2.0)
+        self._wake()
+        self._thread.join(5.0)
+        for w in workers:
+            if w.task is not None and not w.task.future.done():
+                w.task.future.set_exception(PoolClosed("the worker pool closed mid-task"))
+        for fd in (self._wake_r, self._wake_w):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+
+    def _abort(self, handle: TaskHandle) -> None:
+        with self._lock:
+            entry = next((e for e in self._queue if e[2] is handle), None)
+            if entry is not None:
+                self._queue.remove(entry)
+                heapq.heapify(self._queue)
+            elif handle.worker is not None and handle.worker.task is handle:
+                handle.worker.abort.value = handle.id
+        if entry is not None:
+            handle.future.cancel()
+
+    def _wake(self) -> None:
+        try:
+            os.write(self._wake_w, b"x")
+        except OSError:
+            pass
+
+    # -- the pool's thread ------------------------------------------------------------
+
+    def _loop(self) -> None:
+        while True:
+            with self._lock:
+                if self._closed:
+                    return
+                self._spawn_needed()
+                self._dispatch()
+                workers = list(self._workers)
+            objs: list[Any] = [self._wake_r]
+            for w in workers:
+                objs += [w.conn, w.proc.sentinel]
+            try:
+                ready = wait(objs, timeout=1.0)
+            except OSError:
+                return
+            for obj in ready:
+                if obj == self._wake_r:
+                    os.read(self._wake_r, 4096)
+                    continue
+                for w in workers:
+                    if obj is w.conn:
+                        self._receive(w)
+                    elif obj == w.proc.sentinel:
+                        self._died(w)
+
+    def _spawn_needed(self) -> None:
+        """(Under the lock.) Start workers while queued tasks outnumber the free ones."""
+        if self._start_failures >= _MAX_START_FAILURES:
+            for _, _, h in self._queue:
+                h.future.set_exception(WorkerDied("worker processes fail to start; see the log"))
+            self._queue.clear()
+            self._start_failures = 0
+            return
+        free = sum(1 for w in self._workers if w.task is None)
+        while len(self._queue) > free and len(self._workers) < self.size:
+            self._workers.append(self._spawn())
+            free += 1
+
+    def _spawn(self) -> _Worker:
+        parent, child = self._ctx.Pipe()
+        abort = self._ctx.RawValue("q", 0)
+        proc = self._ctx.Process(
+            target=_worker_main,
+            args=(child, abort, os.getpid(), self._nice, self._warm),
+            name="lfd-worker",
+            daemon=True,
+        )
+        proc.start()
+        child.close()
+        return _Worker(proc=proc, conn=parent, abort=abort)
+
+    def _dispatch(self) -> None:
+        """(Under the lock.) Hand queued tasks to ready, idle workers."""
+        for w in self._workers:
+            if not self._queue:
+                return
+            if w.ready and w.task is None:
+                _, _, handle = heapq.heappop(self._queue)
+                if not handle.future.set_running_or_notify_cancel():
+                    continue
+                w.task, handle.worker = handle, w
+                try:
+                    w.conn.send(("task", handle.id, handle.fn, handle.payload))
+                except (OSError, ValueError) as exc:  # the worker just died: its sentinel says so
+                    log.warning("sending a task to worker %s failed: %s", w.proc.pid, exc)
+
+    def _receive(self, w: _Worker) -> None:
+        try:
+            msg = w.conn.recv()
+        except (EOFError, OSError):
+            return  # it died; the sentinel follows
+        kind = msg[0]
+        if kind == "ready":
+            w.ready, self._start_failures = True, 0
+            return
+        task = w.task
+        if task is None or msg[1] != task.id:
+            return
+        if kind == "progress":
+            if task.on_progress is not None:
+                try:
+                    task.on_progress(msg[2])
+                except Exception:  # noqa: BLE001 - a listener's bug must not stop the pool
+                    log.exception("progress listener of task %d failed", task.id)
+            return
+        with self._lock:
+            w.task, w.abort.value = None, 0
+        if kind == "done":
+            task.future.set_result(msg[2])
+        else:
+            task.future.set_exception(msg[2])
+
+    def _died(self, w: _Worker) -> None:
+        w.proc.join(0.1)
+        code = w.proc.exitcode
+        with self._lock:
+            if w in self._workers:
+                self._workers.remove(w)
+            if not w.ready:
+                self._start_failures += 1
+        w.conn.close()
+        task = w.task
+        if task is not None and not task.future.done():
+            task.future.set_exception(
+                WorkerDied(
+                    f"worker process {w.proc.pid} died (exit code {code}) while running "
+                    f"task {task.id}"
+                )
+            )
+        elif not w.ready:
+            log.warning("worker process %s exited with %s before it was ready", w.proc.pid, code)
+
+
+# -- the worker's side ----------------------------------------------------------------
+
+
+def _watch_parent(parent_pid: int) -> None:
+    while True:
+        time.sleep(0.5)
+        if os.getppid() != parent_pid:
+            os._exit(0)
+
+
+def _picklable(exc: BaseException) -> BaseException:
+    try:
+        pickle.loads(pickle.dumps(exc))
+    except Exception:  # noqa: BLE001 - anything that does not travel becomes a RuntimeError
+        return RuntimeError(f"{type(exc).__name__}: {exc}")
+    return exc
+
+
+def _worker_main(conn: Connection, abort: Any, parent_pid: int, nice: int, warm: str | None):
+    """A worker process: run tasks until told to stop or the parent goes away."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    if nice:
+        os.nice(nice)
+    threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True).start()
+    if warm is not None:
+        call(warm, None, TaskContext(None, None))
+    conn.send(("ready", os.getpid()))
+    while True:
+        try:
+            msg = conn.recv()
+        except (EOFError, OSError):
+            return
+        if msg[0] != "task":
+            return
+        _, task_id, fn, payload = msg
+
+        def send(data: Any, task_id: int = task_id) -> None:
+            conn.send(("progress", task_id, data))
+
+        ctx = TaskContext(send, lambda task_id=task_id: abort.value == task_id)
+        try:
+            result = call(fn, payload, ctx)
+        except BaseException as exc:  # noqa: BLE001 - reported to the caller
+            conn.send(("failed", task_id, _picklable(exc)))
+            continue
+        try:
+            conn.send(("done", task_id, result))
+        except (pickle.PicklingError, TypeError, AttributeError) as exc:
+            conn.send(("failed", task_id, RuntimeError(f"the result does not pickle: {exc}")))
+
+
+def run_task(
+    pool: WorkerPool | None,
+    fn: str,
+    payload: Any,
+    *,
+    on_progress: Callable[[Any], None] | None = None,
+    stop: threading.Event | None = None,
+    priority: int = 0,
+) -> Any:
+    """Run ``fn(payload, ctx)`` in ``pool`` and wait for its result (in this thread when
+    ``pool`` is None); setting ``stop`` asks the task to stop (``ctx.stopped()``).
+
+    Raises:
+        WorkerDied: the worker process died; concurrent.futures.CancelledError: it was
+            stopped before it started; whatever the task raised.
+    """
+    if pool is None:
+        return call(fn, payload, TaskContext(on_progress, None if stop is None else stop.is_set))
+    handle = pool.submit(fn, payload, priority=priority, on_progress=on_progress)
+    aborted = False
+    while True:
+        try:
+            return handle.future.result(timeout=0.1)
+        except FutureTimeout:
+            if stop is not None and stop.is_set() and not aborted:
+                handle.abort()
+                aborted = True

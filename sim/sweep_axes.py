@@ -1,0 +1,242 @@
+"""The axes a robustness sweep can vary, and how each one changes a case's setup.
+
+An axis has a name (its unit in the suffix: ``_mm``, ``_hz``, ``_n``, ``_n_per_m``),
+the values it allows, and an ``apply`` that writes its value into a
+:class:`CaseSetup` (the disturbance, the execution config, hooks on the cell).
+:data:`AXES` is the registry: a new axis is one more entry.
+
+The jack pose (once the fixture can move, ``Cell.set_fixture_pose(...)``) plugs in
+as two entries whose ``apply`` appends a hook, e.g.::
+
+    def _jack_y(setup, value):
+        setup.prepare.append(lambda cell: cell.set_fixture_pose(y=value * 1e-3))
+
+    AXES["jack_y_mm"] = Axis(name="jack_y_mm", unit="mm", low=-20.0, high=20.0,
+                             default=0.0, apply=_jack_y, description="jack offset along Y")
+
+(:func:`sim.sweep.run_case` runs the hooks after the cell's reset, before the run).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from sim.cell import Cell
+from sim.errors import InvalidParameter
+
+Value = float | int | str
+
+
+@dataclass(kw_only=True)
+class CaseSetup:
+    """What a case changes, filled in by the axes (mutable while it is built).
+
+    Attributes:
+        disturbance: keyword arguments of :class:`~sim.disturbance.Disturbance`
+            (SI units: ``amplitude`` / ``shift`` [m], ``frequency`` [Hz], ``onset`` [s]).
+        admittance: keyword arguments that replace fields of the
+            :class:`~sim.admittance.AdmittanceConfig`.
+        evaluation: keyword arguments that replace fields of the
+            :class:`~sim.evaluation.EvaluationConfig`.
+        use_admittance: False runs impedance only.
+        prepare: hooks on the cell, run after its reset and before the run.
+    """
+
+    disturbance: dict[str, Any] = field(default_factory=dict)
+    admittance: dict[str, Any] = field(default_factory=dict)
+    evaluation: dict[str, Any] = field(default_factory=dict)
+    use_admittance: bool = True
+    prepare: list[Callable[[Cell], None]] = field(default_factory=list)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Axis:
+    """One sweepable parameter.
+
+    Attributes:
+        name: the axis' name in a design (unit in the suffix).
+        unit: its unit, for messages and plots.
+        kind: "float" (a closed range ``[low, high]``, or open at ``low`` when
+            ``open_low``), "int" (integers in the range) or "choice" (one of ``choices``).
+        default: the value a case has when the design neither sweeps nor fixes the axis
+            (None: the axis does not apply then).
+        apply: writes a value into a :class:`CaseSetup`.
+    """
+
+    name: str
+    unit: str
+    description: str
+    apply: Callable[[CaseSetup, Any], None]
+    kind: Literal["float", "int", "choice"] = "float"
+    low: float = 0.0
+    high: float = 0.0
+    open_low: bool = False
+    choices: tuple[str, ...] = ()
+    default: Value | None = None
+
+    def allowed(self) -> str:
+        """The allowed values, in words ("in (0, 5] mm", "one of [...]")."""
+        if self.kind == "choice":
+            return f"one of {list(self.choices)}"
+        if self.kind == "int":
+            return f"an integer in [{int(self.low)}, {int(self.high)}]"
+        lo = "(" if self.open_low else "["
+        return f"in {lo}{self.low:g}, {self.high:g}] {self.unit}".rstrip()
+
+    def check(self, value: object) -> Value:
+        """``value`` as this axis' type, or :class:`InvalidParameter` saying what is allowed."""
+        if self.kind == "choice":
+            if value not in self.choices:
+                raise InvalidParameter(f"{self.name} must be {self.allowed()}, got {value!r}")
+            return str(value)
+        if isinstance(value, bool) or not isinstance(value, int | float | np.number):
+            raise InvalidParameter(
+                f"{self.name} must be a number ({self.allowed()}), got {value!r}"
+            )
+        v = float(value)
+        if self.kind == "int" and v != round(v):
+            raise InvalidParameter(
+                f"{self.name} must be an integer ({self.allowed()}), got {value!r}"
+            )
+        low_ok = v > self.low if self.open_low else v >= self.low
+        if not (np.isfinite(v) and low_ok and v <= self.high):
+            raise InvalidParameter(f"{self.name} must be {self.allowed()}, got {value!r}")
+        return int(round(v)) if self.kind == "int" else v
+
+
+def _vibration(key: str, scale: float) -> Callable[[CaseSetup, Any], None]:
+    def apply(setup: CaseSetup, value: Any) -> None:
+        setup.disturbance["kind"] = "vibration"
+        setup.disturbance[key] = float(value) * scale
+
+    return apply
+
+
+def _shift(setup: CaseSetup, value: Any) -> None:
+    setup.disturbance["kind"] = "shift" if value != 0 else setup.disturbance.get("kind", "none")
+    setup.disturbance["shift"] = float(value) * 1e-3
+
+
+def _controller(setup: CaseSetup, value: Any) -> None:
+    setup.use_admittance = value == "admittance"
+
+
+def _k_adm(setup: CaseSetup, value: Any) -> None:
+    setup.admittance["k_adm"] = (float(value),) * 3
+
+
+def _admittance_field(key: str) -> Callable[[CaseSetup, Any], None]:
+    def apply(setup: CaseSetup, value: Any) -> None:
+        setup.admittance[key] = float(value)
+
+    return apply
+
+
+def _force_limit(setup: CaseSetup, value: Any) -> None:
+    setup.evaluation["force_limit"] = float(value)
+
+
+def _seed(setup: CaseSetup, value: Any) -> None:
+    del setup, value  # applied by sim.sweep (the onset delay needs the design's seed)
+
+
+#: Every axis a design may name, by name.
+AXES: dict[str, Axis] = {
+    a.name: a
+    for a in (
+        Axis(
+            name="amplitude_mm",
+            unit="mm",
+            low=0.0,
+            high=5.0,
+            open_low=True,
+            apply=_vibration("amplitude", 1e-3),
+            description="fixture vibration amplitude along Y (default 1 mm with a frequency axis)",
+        ),
+        Axis(
+            name="frequency_hz",
+            unit="Hz",
+            low=0.0,
+            high=5.0,
+            open_low=True,
+            apply=_vibration("frequency", 1.0),
+            description="fixture vibration frequency (default 1 Hz with an amplitude axis)",
+        ),
+        Axis(
+            name="shift_mm",
+            unit="mm",
+            low=-10.0,
+            high=10.0,
+            apply=_shift,
+            description="step shift of the fixture along Y once the plug is engaged",
+        ),
+        Axis(
+            name="controller",
+            unit="",
+            kind="choice",
+            choices=("admittance", "impedance"),
+            default="admittance",
+            apply=_controller,
+            description="admittance control, or impedance only (the baseline)",
+        ),
+        Axis(
+            name="k_adm_n_per_m",
+            unit="N/m",
+            low=0.0,
+            high=1000.0,
+            apply=_k_adm,
+            description="K_adm of eq. (3), the same on x, y, z (default 100)",
+        ),
+        Axis(
+            name="rc",
+            unit="",
+            low=0.0,
+            high=5.0,
+            apply=_admittance_field("rc"),
+            description="the admittance weight R_c without a disturbance (default 1)",
+        ),
+        Axis(
+            name="rc_vibration",
+            unit="",
+            low=0.0,
+            high=5.0,
+            apply=_admittance_field("rc_vibration"),
+            description="R_c on an axis classified as vibration (default 0.5)",
+        ),
+        Axis(
+            name="rc_translation",
+            unit="",
+            low=0.0,
+            high=5.0,
+            apply=_admittance_field("rc_translation"),
+            description="R_c on an axis classified as translation (default 0.3)",
+        ),
+        Axis(
+            name="force_limit_n",
+            unit="N",
+            low=1.0,
+            high=200.0,
+            apply=_force_limit,
+            description="the safety stop's force limit (default 25 N)",
+        ),
+        Axis(
+            name="seed",
+            unit="",
+            kind="int",
+            low=0,
+            high=2**31 - 1,
+            apply=_seed,
+            description="repeat seed: 0 is the nominal case; s > 0 delays the disturbance's "
+            "onset by a seeded fraction of its period (vibration) or of 0.5 s (shift)",
+        ),
+    )
+}
+
+
+def allowed_axes() -> str:
+    """Every axis and its values, in words (for error messages)."""
+    return "; ".join(f"{a.name}: {a.allowed()}" for a in AXES.values())
