@@ -90,6 +90,63 @@ def _parser() -> argparse.ArgumentParser:
     _add_json(p)
     p.set_defaults(handler="app.commands.experiment")
 
+    p = sub.add_parser(
+        "sweep",
+        help="robustness map: execute a model over a design of cases",
+        description="Axes: "
+        + "; ".join(
+            f"{name} ({text})"
+            for name, text in (
+                ("amplitude_mm", "vibration amplitude, (0, 5] mm"),
+                ("frequency_hz", "vibration frequency, (0, 5] Hz"),
+                ("shift_mm", "step shift, [-10, 10] mm"),
+                ("controller", "admittance or impedance"),
+                ("k_adm_n_per_m", "K_adm, [0, 1000] N/m"),
+                ("rc, rc_vibration, rc_translation", "R_c levels, [0, 5]"),
+                ("force_limit_n", "[1, 200] N"),
+                ("seed", "repeat seed: 0 nominal, s > 0 a seeded onset delay"),
+            )
+        ),
+    )
+    p.add_argument("--model", required=True, help="model file (.npz) from `learn`")
+    p.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="NAME=SPEC",
+        help="grid axis: a,b,c or lo:hi:num (repeat for more axes)",
+    )
+    p.add_argument(
+        "--random",
+        action="append",
+        default=[],
+        metavar="NAME=SPEC",
+        help="random axis: lo:hi or a,b (with --samples)",
+    )
+    p.add_argument("--samples", type=int, default=0, help="random designs: number of cases")
+    p.add_argument("--fixed", action="append", default=[], metavar="NAME=VALUE")
+    p.add_argument("--design", default=None, help="the design as a JSON file instead")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--start-s",
+        type=float,
+        default=0.0,
+        help="skip the reference's first seconds (its free-space approach)",
+    )
+    p.add_argument("--backend", choices=("serial", "process", "ray"), default="process")
+    p.add_argument("--workers", type=int, default=None, help="processes or Ray actors")
+    p.add_argument(
+        "--ray-address",
+        default=None,
+        help="Ray cluster to join ('auto'; default $LFD_STUDIO_RAY_ADDRESS)",
+    )
+    p.add_argument("--out", default=None, help="folder for rows.csv, results.json, PNGs")
+    p.add_argument("--heatmap", default=None, metavar="X,Y", help="axes of the figures")
+    p.add_argument("--force-unsafe", action="store_true")
+    p.add_argument("--jsonl", action="store_true", help="one JSON line per finished case")
+    _add_json(p)
+    p.set_defaults(handler="app.commands.sweep")
+
     bench = sub.add_parser("bench", help="benchmarks (JSON)").add_subparsers(
         dest="bench_command", metavar="TARGET", required=True
     )
@@ -99,9 +156,14 @@ def _parser() -> argparse.ArgumentParser:
         ("learn", "DTW/GMR throughput against dtaidistance, tslearn and gmr"),
         ("serve", "live server: real-time ratio, state latency, scene push cost"),
         ("execute", "admittance + evaluation cost per control step"),
+        ("sweep", "sweep throughput on serial, process and ray; live real time under load"),
     ):
         p = bench.add_parser(name, help=text)
         _add_json(p)
+        if name == "sweep":
+            p.add_argument("--cases", type=int, default=200, help="cases in the design")
+            p.add_argument("--start-s", type=float, default=0.0, help="see `sweep --start-s`")
+            p.add_argument("--no-live", action="store_true", help="skip the live-server part")
         p.set_defaults(handler=f"app.commands.bench_{name}")
     return parser
 

@@ -212,8 +212,14 @@ class SweepDesign:
             )
         samples = d.get("samples", 0)
         if mode == "random":
-            if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-                raise InvalidParameter(f"a random design needs samples in [1, {MAX_CASES}]")
+            if (
+                isinstance(samples, bool)
+                or not isinstance(samples, int)
+                or not 1 <= samples <= MAX_CASES
+            ):
+                raise InvalidParameter(
+                    f"a random design needs samples in [1, {MAX_CASES}], got {samples!r}"
+                )
         elif samples:
             raise InvalidParameter("samples applies to a random design only")
         seed, start_s = d.get("seed", 0), d.get("start_s", 0.0)

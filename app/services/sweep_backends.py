@@ -76,9 +76,9 @@ def _process(run: SweepRun) -> list[dict[str, Any]]:
 
     def submit(case: Case, attempt: int) -> None:
         payload = {"key": key, "model": run.model, "case": case.as_dict()}
-        handle = pool.submit(
-            "app.services.worker_tasks:sweep_case", payload, priority=SWEEP_PRIORITY
-        )
+        # A retry goes ahead of the queued cases, so that a case's attempts run together.
+        priority = SWEEP_PRIORITY if attempt == 1 else SWEEP_PRIORITY - 1
+        handle = pool.submit("app.services.worker_tasks:sweep_case", payload, priority=priority)
         pending[handle.future] = (case, attempt, handle)
 
     try:

@@ -215,8 +215,8 @@ class WorkerPool:
                 heapq.heapify(self._queue)
             elif handle.worker is not None and handle.worker.task is handle:
                 handle.worker.abort.value = handle.id
-        if entry is not None:
-            handle.future.cancel()
+        if entry is not None and handle.future.cancel():
+            handle.future.set_running_or_notify_cancel()  # waiters see it done
 
     def _wake(self) -> None:
         try:

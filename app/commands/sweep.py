@@ -1,0 +1,203 @@
+"""``lfd-studio sweep``: map where a learned model holds and where it breaks.
+
+One headless execution of ``--model`` per case of the design: ``--grid
+NAME=SPEC`` (every combination; SPEC is ``a,b,c`` or ``lo:hi:num``) or
+``--random NAME=SPEC --samples N`` (seeded draws; SPEC is ``lo:hi`` or
+``a,b``), ``--fixed NAME=VALUE`` for axes that do not vary, or the whole
+design as JSON with ``--design FILE``. Axes: see ``lfd-studio sweep --help``.
+Backends: ``process`` (default: one worker process per core), ``serial``,
+``ray`` (``--ray-address`` or ``$LFD_STUDIO_RAY_ADDRESS`` joins a cluster,
+``auto`` as Ray defines it; without one a local Ray starts for the run).
+
+Output: a progress bar on a terminal; ``--jsonl`` one JSON line per finished
+case then a summary line; ``--json`` one final object ``{design, backend,
+cases, wall_s, cases_per_s, outcomes, rows}``. ``--out DIR`` writes
+``rows.csv``, ``results.json`` and the heatmaps ``sweep_outcome.png`` and
+``sweep_fy.png`` over ``--heatmap X,Y`` (default: the first two axes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from sim.errors import InvalidParameter
+from sim.sweep_axes import AXES, allowed_axes
+
+
+def _value(name: str, text: str) -> Any:
+    if name not in AXES:
+        raise InvalidParameter(f"unknown axis {name!r}; allowed axes: {allowed_axes()}")
+    kind = AXES[name].kind
+    if kind == "choice":
+        return text
+    try:
+        return int(text) if kind == "int" else float(text)
+    except ValueError:
+        raise InvalidParameter(f"{name}: {text!r} is not a number") from None
+
+
+def _split(item: str, flag: str) -> tuple[str, str]:
+    name, sep, spec = item.partition("=")
+    if not sep or not name or not spec:
+        raise InvalidParameter(f"{flag} takes NAME=SPEC, got {item!r}")
+    return name.strip(), spec.strip()
+
+
+def _grid_spec(name: str, spec: str) -> Any:
+    parts = spec.split(":")
+    if len(parts) == 3:
+        try:
+            num = int(parts[2])
+        except ValueError:
+            raise InvalidParameter(
+                f"{name}: lo:hi:num needs an integer num, got {spec!r}"
+            ) from None
+        return {"min": _value(name, parts[0]), "max": _value(name, parts[1]), "num": num}
+    if len(parts) != 1:
+        raise InvalidParameter(f"--grid {name}= takes a,b,c or lo:hi:num, got {spec!r}")
+    return [_value(name, v) for v in spec.split(",")]
+
+
+def _random_spec(name: str, spec: str) -> Any:
+    parts = spec.split(":")
+    if len(parts) == 2:
+        return {"min": _value(name, parts[0]), "max": _value(name, parts[1])}
+    if len(parts) != 1:
+        raise InvalidParameter(f"--random {name}= takes lo:hi or a,b, got {spec!r}")
+    return [_value(name, v) for v in spec.split(",")]
+
+
+def design_from_args(args: argparse.Namespace) -> dict[str, Any]:
+    """The design dict the flags describe (validated later by ``SweepDesign``)."""
+    if args.design is not None:
+        if args.grid or args.random or args.fixed:
+            raise InvalidParameter("give the design either as --design FILE or as flags")
+        try:
+            return json.loads(Path(args.design).read_text())
+        except json.JSONDecodeError as exc:
+            raise InvalidParameter(f"{args.design} is not JSON: {exc}") from exc
+    design: dict[str, Any] = {"seed": args.seed, "start_s": args.start_s}
+    if args.grid:
+        design["grid"] = {n: _grid_spec(n, s) for n, s in (_split(g, "--grid") for g in args.grid)}
+    if args.random:
+        items = (_split(r, "--random") for r in args.random)
+        design["random"] = {n: _random_spec(n, s) for n, s in items}
+        design["samples"] = args.samples
+    if args.fixed:
+        items = (_split(f, "--fixed") for f in args.fixed)
+        design["fixed"] = {n: _value(n, s) for n, s in items}
+    return design
+
+
+class _Bar:
+    """A one-line progress bar on stderr (a terminal only)."""
+
+    def __init__(self, total: int, enabled: bool) -> None:
+        self.total, self.enabled, self.done, self.t0 = total, enabled, 0, time.perf_counter()
+
+    def step(self) -> None:
+        self.done += 1
+        if not self.enabled:
+            return
+        rate = self.done / max(1e-9, time.perf_counter() - self.t0)
+        filled = int(30 * self.done / self.total)
+        sys.stderr.write(
+            f"\r[{'#' * filled}{'.' * (30 - filled)}] {self.done}/{self.total} cases"
+            f"  {rate:.2f} cases/s"
+        )
+        sys.stderr.flush()
+        if self.done == self.total:
+            sys.stderr.write("\n")
+
+
+def main(args: argparse.Namespace) -> int:
+    from app.model_io import load_model
+    from app.services import sweep_report
+    from app.services.sweep_backends import run_cases
+    from app.services.sweep_run import CaseDone, SweepRun
+    from app.services.worker_tasks import model_arrays
+    from sim import Cell, Reference, UnsafeReference
+    from sim.forcefield import ForceField
+    from sim.sweep import SweepDesign
+
+    design = SweepDesign.from_dict(design_from_args(args))
+    if args.backend == "ray":
+        from app.services.sweep_ray import require
+
+        require()
+    model = load_model(args.model)
+    cell = Cell()
+    dry = ForceField(cell, Reference.from_model(model, cell.config.timestep)).dry_run()
+    if not dry.safe and not args.force_unsafe:
+        raise UnsafeReference(
+            "the dry run refused the reference: "
+            + "; ".join(dry.reasons)
+            + " (pass --force-unsafe to sweep it anyway)"
+        )
+    bar = _Bar(len(design), sys.stderr.isatty() and not args.json and not args.jsonl)
+
+    def on_row(done: CaseDone) -> None:
+        bar.step()
+        if args.jsonl:
+            print(json.dumps(done.row), flush=True)
+
+    t0 = time.perf_counter()
+    rows = run_cases(
+        args.backend,
+        SweepRun(
+            model=model_arrays(model),
+            cases=design.cases(),
+            on_row=on_row,
+            workers=args.workers,
+            ray_address=args.ray_address,
+        ),
+    )
+    wall = time.perf_counter() - t0
+    out: dict[str, Any] = {
+        "design": design.as_dict(),
+        "backend": args.backend,
+        "cases": len(rows),
+        "wall_s": round(wall, 3),
+        "cases_per_s": round(len(rows) / wall, 3),
+        "outcomes": sweep_report.summary(rows),
+    }
+    if args.out is not None:
+        out["files"] = _write(args, design, rows, out)
+    if args.json:
+        print(json.dumps({**out, "rows": rows}))
+    elif args.jsonl:
+        print(json.dumps(out))
+    else:
+        print(
+            f"{len(rows)} cases in {wall:.1f} s on {args.backend} "
+            f"({out['cases_per_s']:.2f} cases/s): "
+            + ", ".join(f"{k} {v}" for k, v in out["outcomes"].items())
+        )
+        for f in out.get("files", []):
+            print(f"  wrote {f}")
+    return 0
+
+
+def _write(args: argparse.Namespace, design: Any, rows: list[dict[str, Any]], out: dict) -> list:
+    from app.services import sweep_report
+
+    folder = Path(args.out)
+    folder.mkdir(parents=True, exist_ok=True)
+    params = [*design.axes, *design.fixed]
+    (folder / "rows.csv").write_text(sweep_report.to_csv(rows, params))
+    (folder / "results.json").write_text(json.dumps({**out, "rows": rows}, indent=1))
+    files = [str(folder / "rows.csv"), str(folder / "results.json")]
+    axes = list(design.axes)
+    chosen = args.heatmap.split(",") if args.heatmap else axes[:2]
+    if len(chosen) == 1:
+        chosen = [chosen[0], ""]  # one axis: a single row
+    x, y = (c.strip() for c in chosen[:2])
+    for name in (x, y):
+        if name and name not in params:
+            raise InvalidParameter(f"--heatmap axis {name!r} is not in the design: {params}")
+    return files + (sweep_report.write_figures(rows, x, y, folder) if rows else [])
