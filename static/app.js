@@ -7,6 +7,7 @@ import { initDemos, loadDemos } from "./js/demos.js";
 import { initExperiments, loadExperiments } from "./js/experiments.js";
 import { initModels, loadModels } from "./js/models.js";
 import { initRuns, loadRuns } from "./js/runs.js";
+import { initSweeps, loadSweeps } from "./js/sweeps.js";
 import { on, setSession, state } from "./js/state.js";
 
 let sampleWasPending = false;
@@ -83,6 +84,7 @@ async function main() {
   initModels();
   initRuns();
   initExperiments();
+  initSweeps();
   $("#session-create").addEventListener("submit", createSession);
   $("#session-select").addEventListener("change", (e) => setSession(e.target.value));
   // a studio bound off loopback needs its token on every change: ask once, again on a 401
@@ -109,7 +111,7 @@ async function main() {
     showError($("#session-error"), err);
   }
   await Promise.all([loadDemos(), loadModels()]);
-  await Promise.all([loadRuns(), loadExperiments()]);
+  await Promise.all([loadRuns(), loadExperiments(), loadSweeps()]);
   attachHelp();
   document.body.dataset.ready = "1";
 }

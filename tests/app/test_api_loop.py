@@ -113,4 +113,5 @@ def test_full_loop_through_rest_and_restart(server, tmp_path):
         "discarded": [],
         "models": [],
         "runs": [],
+        "sweeps": [],
     }
