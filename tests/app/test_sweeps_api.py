@@ -67,7 +67,9 @@ def test_sweep_progress_csv_stop_kill_and_resume(server):
     wait_for(lambda: _sweep(http, sid, rows="false"), lambda s: s["done"] >= 1, timeout=120)
     t0 = time.monotonic()
     assert http.post(f"/api/sweeps/{sid}/stop").status_code == 202
-    stopped = wait_for(lambda: _sweep(http, sid), lambda s: not s["active"], timeout=10, period=0.05)
+    stopped = wait_for(
+        lambda: _sweep(http, sid), lambda s: not s["active"], timeout=10, period=0.05
+    )
     assert time.monotonic() - t0 < 2.0
     assert stopped["status"] == "stopped" and 1 <= stopped["done"] < 12
     assert [r["index"] for r in stopped["rows"]] == sorted(r["index"] for r in stopped["rows"])

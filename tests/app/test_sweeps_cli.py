@@ -49,7 +49,8 @@ def test_a_sweep_matches_single_execute_calls_case_for_case(model_file, tmp_path
     assert {r["outcome"] for r in rows if r["params"]["amplitude_mm"] == 2.0} == {"stopped"}
     assert {r["outcome"] for r in rows if r["params"]["amplitude_mm"] == 0.5} == {"success"}
     csv_lines = (out / "rows.csv").read_text().splitlines()
-    assert csv_lines[0].startswith("index,amplitude_mm,frequency_hz,outcome") and len(csv_lines) == 5
+    assert csv_lines[0].startswith("index,amplitude_mm,frequency_hz,outcome")
+    assert len(csv_lines) == 5
     for png in ("sweep_outcome.png", "sweep_fy.png"):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
