@@ -27,8 +27,11 @@ from sim.sweep import Case, CaseCancelled, error_row
 __all__ = ["BACKENDS", "run_cases"]
 
 BACKENDS = ("serial", "process", "ray")
-#: How long a stop waits for running cases to acknowledge [s].
-_STOP_GRACE_S = 1.5
+#: How long a stop waits for running cases to acknowledge [s] (to keep a case that
+#: finished meanwhile); a case that has not stopped by then is dropped.
+_STOP_GRACE_S = 0.5
+#: How long closing a sweep's own pool waits for its workers to exit before killing them [s].
+_CLOSE_S = 0.5
 
 
 def run_cases(backend: str, run: SweepRun) -> list[dict[str, Any]]:
@@ -94,7 +97,7 @@ def _process(run: SweepRun) -> list[dict[str, Any]]:
                 _collect(run, fut, case, attempt, rows, submit)
     finally:
         if own:
-            pool.close()
+            pool.close(timeout=_CLOSE_S)
     return rows
 
 
