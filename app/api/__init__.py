@@ -21,6 +21,7 @@ from app.api import (
     recordings,
     runs,
     sessions,
+    sweeps,
     system,
     teach,
 )
@@ -36,6 +37,7 @@ ROUTERS: tuple[APIRouter, ...] = (
     runs.router,
     experiments.router,
     jobs.router,
+    sweeps.router,
 )
 
 __all__ = ["ROUTERS"]
@@ -56,7 +58,14 @@ _READ_ERRORS = (404, 422, 503)
 #: Reads that can also be refused for the row's state: the file of a demonstration
 #: still being recorded, of a model not ready (learning, failed, interrupted).
 _READ_CONFLICTS = ("/api/demos/{demo_id}/data", "/api/models/{model_id}/data")
-_JOB_PATHS = ("/api/models", "/api/demos/synthesize", "/api/runs", "/api/experiments/vibration")
+_JOB_PATHS = (
+    "/api/models",
+    "/api/demos/synthesize",
+    "/api/runs",
+    "/api/experiments/vibration",
+    "/api/sweeps",
+    "/api/sweeps/{sweep_id}/resume",
+)
 
 
 def _document_errors(routers: tuple[APIRouter, ...]) -> None:
