@@ -69,9 +69,8 @@ def reference(key: str | None, arrays: dict[str, Any]) -> Any:
 def sweep_case(payload: dict[str, Any], ctx: TaskContext) -> tuple[dict[str, Any], float]:
     """One sweep case: ``{"key", "model": arrays, "case": Case.as_dict()}`` -> (row,
     seconds it computed)."""
-    from sim.sweep import Case, run_case
-
     from sim.fixture import FixturePose
+    from sim.sweep import Case, run_case
 
     ref = reference(payload["key"], payload["model"])
     c = cell()
