@@ -16,7 +16,8 @@ Figures (one JSON object):
     overhead_ms_per_case: a process case's cost beyond its simulation:
         ``workers * wall / cases - compute`` (start-up, transfer, scheduling).
     live_realtime_ratio: the live cell's sim/wall ratio while the process sweep and a
-        learning job ran inside the server (goal >= 0.995); live_cases: its cases.
+        learning job ran inside the server (goal >= 0.995); live_cases_done: its cases;
+        live_realtime_ratio_without_jobs: the same load just before (the machine's baseline).
 """
 
 from __future__ import annotations
@@ -32,6 +33,8 @@ from app.commands._report import print_figures
 
 GOALS = {"process_speedup": 1.8, "ray_vs_process": 0.85, "overhead_ms": 50.0, "live": 0.995}
 LIVE_CASES = 12
+#: Seconds of the same load before the jobs start (the baseline ratio).
+IDLE_S = 8.0
 
 
 def _design(cases: int, start_s: float) -> dict[str, Any]:
@@ -94,6 +97,7 @@ def _live(design: dict[str, Any], duration: float) -> dict[str, Any]:
                 model = http.post("/api/models", json={"demo_ids": ids}).json()
                 viewer.start()
                 time.sleep(1.5)
+                idle = _load(http, IDLE_S)  # the same load without jobs: the baseline
                 sweep = http.post("/api/sweeps", json={"model_id": model["id"], **design}).json()
                 http.post("/api/models", json={"demo_ids": ids, "wait": False})
                 got = _load(http, duration)
@@ -102,9 +106,17 @@ def _live(design: dict[str, Any], duration: float) -> dict[str, Any]:
             viewer.stop()
             proc.terminate()
             proc.wait(30)
+    return {
+        "ratio": _ratio(got),
+        "idle_ratio": _ratio(idle),
+        "cases_done": info["done"],
+        "cases": info["cases"],
+    }
+
+
+def _ratio(got: dict[str, Any]) -> float:
     first, last = got["first"], got["last"]
-    ratio = (last["sim_clock"] - first["sim_clock"]) / (last["wall"] - first["wall"])
-    return {"ratio": ratio, "cases_done": info["done"], "cases": info["cases"]}
+    return (last["sim_clock"] - first["sim_clock"]) / (last["wall"] - first["wall"])
 
 
 def measure(cases: int = 200, start_s: float = 0.0, live: bool = True) -> dict[str, Any]:
@@ -138,6 +150,7 @@ def measure(cases: int = 200, start_s: float = 0.0, live: bool = True) -> dict[s
         n = min(cases, LIVE_CASES)
         res = _live(_design(n, start_s), duration=float(os.environ.get("LFD_BENCH_LIVE_S", "20")))
         out["live_realtime_ratio"] = round(res["ratio"], 4)
+        out["live_realtime_ratio_without_jobs"] = round(res["idle_ratio"], 4)
         out["live_cases_done"] = res["cases_done"]
     out["goals"] = GOALS
     return out
