@@ -79,9 +79,12 @@ def start_sweep(st: Core, body: SweepIn) -> dict[str, Any]:
     with st.control:
         st.jobs.check_room("sweep")
         sweep_id = st.store.sweeps.create(
-            session_id, model_id=body.model_id, design=stored, backend=body.backend,
+            session_id,
+            model_id=body.model_id,
+            design=stored,
+            backend=body.backend,
             cases=len(design),
-        )  # fmt: skip
+        )
         _submit(st, sweep_id, design, model_arrays(model), body.backend, body.ray_address)
     return get_sweep(st, sweep_id, rows=False)
 
