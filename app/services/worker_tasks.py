@@ -18,7 +18,7 @@ from collections import OrderedDict
 from types import SimpleNamespace
 from typing import Any
 
-from app.services.workers import TaskContext
+from app.services.worker_main import TaskContext
 
 __all__ = ["headless_run", "learn", "sweep_case", "vibration", "warm"]
 

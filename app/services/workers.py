@@ -18,13 +18,10 @@ learning job is not stuck behind a sweep's thousand queued cases.
 from __future__ import annotations
 
 import heapq
-import importlib
 import itertools
 import logging
 import multiprocessing as mp
 import os
-import pickle
-import signal
 import threading
 import time
 from collections.abc import Callable
@@ -33,6 +30,8 @@ from concurrent.futures import TimeoutError as FutureTimeout
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
 from typing import Any
+
+from app.services.worker_main import TaskContext, call, worker_main
 
 log = logging.getLogger("lfd_studio.workers")
 
@@ -64,29 +63,6 @@ class WorkerDied(RuntimeError):
 
 class PoolClosed(RuntimeError):
     """The pool was closed before the task ran."""
-
-
-class TaskContext:
-    """What a task sees of its caller: :meth:`progress` and :meth:`stopped`."""
-
-    def __init__(
-        self, send: Callable[[Any], None] | None, stopped: Callable[[], bool] | None
-    ) -> None:
-        self._send, self._stopped = send, stopped
-
-    def progress(self, data: Any) -> None:
-        """Report progress (any picklable value; the caller's ``on_progress`` gets it)."""
-        if self._send is not None:
-            self._send(data)
-
-    def stopped(self) -> bool:
-        """Whether the caller asked this task to stop (poll it between steps)."""
-        return self._stopped is not None and self._stopped()
-
-
-def call(fn_path: str, payload: Any, ctx: TaskContext) -> Any:
-    module, _, name = fn_path.partition(":")
-    return getattr(importlib.import_module(module), name)(payload, ctx)
 
 
 @dataclass(eq=False)
@@ -268,7 +244,7 @@ class WorkerPool:
         parent, child = self._ctx.Pipe()
         abort = self._ctx.RawValue("q", 0)
         proc = self._ctx.Process(
-            target=_worker_main,
+            target=worker_main,
             args=(child, abort, os.getpid(), self._nice, self._warm),
             name="lfd-worker",
             daemon=True,
@@ -337,57 +313,6 @@ class WorkerPool:
             )
         elif not w.ready:
             log.warning("worker process %s exited with %s before it was ready", w.proc.pid, code)
-
-
-# -- the worker's side ----------------------------------------------------------------
-
-
-def _watch_parent(parent_pid: int) -> None:
-    while True:
-        time.sleep(0.5)
-        if os.getppid() != parent_pid:
-            os._exit(0)
-
-
-def _picklable(exc: BaseException) -> BaseException:
-    try:
-        pickle.loads(pickle.dumps(exc))
-    except Exception:  # noqa: BLE001 - anything that does not travel becomes a RuntimeError
-        return RuntimeError(f"{type(exc).__name__}: {exc}")
-    return exc
-
-
-def _worker_main(conn: Connection, abort: Any, parent_pid: int, nice: int, warm: str | None):
-    """A worker process: run tasks until told to stop or the parent goes away."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
-    if nice:
-        os.nice(nice)
-    threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True).start()
-    if warm is not None:
-        call(warm, None, TaskContext(None, None))
-    conn.send(("ready", os.getpid()))
-    while True:
-        try:
-            msg = conn.recv()
-        except (EOFError, OSError):
-            return
-        if msg[0] != "task":
-            return
-        _, task_id, fn, payload = msg
-
-        def send(data: Any, task_id: int = task_id) -> None:
-            conn.send(("progress", task_id, data))
-
-        ctx = TaskContext(send, lambda task_id=task_id: abort.value == task_id)
-        try:
-            result = call(fn, payload, ctx)
-        except BaseException as exc:  # noqa: BLE001 - reported to the caller
-            conn.send(("failed", task_id, _picklable(exc)))
-            continue
-        try:
-            conn.send(("done", task_id, result))
-        except (pickle.PicklingError, TypeError, AttributeError) as exc:
-            conn.send(("failed", task_id, RuntimeError(f"the result does not pickle: {exc}")))
 
 
 def run_task(

@@ -1,0 +1,87 @@
+"""The worker process's side of :mod:`app.services.workers`: its main loop and the
+:class:`TaskContext` a task sees. Imports nothing of ours (a spawned worker starts fast)."""
+
+from __future__ import annotations
+
+import importlib
+import os
+import pickle
+import signal
+import threading
+import time
+from collections.abc import Callable
+from multiprocessing.connection import Connection
+from typing import Any
+
+__all__ = ["TaskContext", "call", "worker_main"]
+
+
+class TaskContext:
+    """What a task sees of its caller: :meth:`progress` and :meth:`stopped`."""
+
+    def __init__(
+        self, send: Callable[[Any], None] | None, stopped: Callable[[], bool] | None
+    ) -> None:
+        self._send, self._stopped = send, stopped
+
+    def progress(self, data: Any) -> None:
+        """Report progress (any picklable value; the caller's ``on_progress`` gets it)."""
+        if self._send is not None:
+            self._send(data)
+
+    def stopped(self) -> bool:
+        """Whether the caller asked this task to stop (poll it between steps)."""
+        return self._stopped is not None and self._stopped()
+
+
+def call(fn_path: str, payload: Any, ctx: TaskContext) -> Any:
+    module, _, name = fn_path.partition(":")
+    return getattr(importlib.import_module(module), name)(payload, ctx)
+
+
+def _watch_parent(parent_pid: int) -> None:
+    while True:
+        time.sleep(0.5)
+        if os.getppid() != parent_pid:
+            os._exit(0)
+
+
+def _picklable(exc: BaseException) -> BaseException:
+    try:
+        pickle.loads(pickle.dumps(exc))
+    except Exception:  # noqa: BLE001 - anything that does not travel becomes a RuntimeError
+        return RuntimeError(f"{type(exc).__name__}: {exc}")
+    return exc
+
+
+def worker_main(conn: Connection, abort: Any, parent_pid: int, nice: int, warm: str | None):
+    """A worker process: run tasks until told to stop or the parent goes away."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    if nice:
+        os.nice(nice)
+    threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True).start()
+    if warm is not None:
+        call(warm, None, TaskContext(None, None))
+    conn.send(("ready", os.getpid()))
+    while True:
+        try:
+            msg = conn.recv()
+        except (EOFError, OSError):
+            return
+        if msg[0] != "task":
+            return
+        _, task_id, fn, payload = msg
+
+        def send(data: Any, task_id: int = task_id) -> None:
+            conn.send(("progress", task_id, data))
+
+        ctx = TaskContext(send, lambda task_id=task_id: abort.value == task_id)
+        try:
+            result = call(fn, payload, ctx)
+        except BaseException as exc:  # noqa: BLE001 - reported to the caller
+            conn.send(("failed", task_id, _picklable(exc)))
+            continue
+        try:
+            conn.send(("done", task_id, result))
+        except (pickle.PicklingError, TypeError, AttributeError) as exc:
+            conn.send(("failed", task_id, RuntimeError(f"the result does not pickle: {exc}")))
