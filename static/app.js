@@ -5,6 +5,7 @@ import { api, attachHelp, hasToken, setToken } from "./js/api.js";
 import { $, guarded, h, num, showError } from "./js/dom.js";
 import { initDemos, loadDemos } from "./js/demos.js";
 import { initExperiments, loadExperiments } from "./js/experiments.js";
+import { initFixture, refreshFixture } from "./js/fixture.js";
 import { initModels, loadModels } from "./js/models.js";
 import { initRuns, loadRuns } from "./js/runs.js";
 import { on, setSession, state } from "./js/state.js";
@@ -58,43 +59,11 @@ async function health(first) {
     if (state.session === "sample") loadDemos();
   }
   $("#health").replaceChildren(...parts);
-  fixture();
+  refreshFixture(sim.mode);
   if (first) {
     viewer(hlt.urls && hlt.urls.viser);
     if (hlt.auth_required && !hasToken()) $("#token-form").hidden = false;
   }
-}
-
-/** The live fixture's disturbance in the top bar, with a button that stops it. */
-async function fixture() {
-  let fx;
-  try {
-    fx = await api("/api/fixture");
-  } catch {
-    return;
-  }
-  const box = $("#fixture");
-  const stop = $("#fixture-stop");
-  let text = "fixture: at rest";
-  if (fx.kind === "vibration") {
-    text = `fixture: vibrating ${num(fx.amplitude_mm, 1)} mm at ${num(fx.frequency_hz, 2)} Hz`;
-    if (fx.stops_at !== null) text += " · stopping at its next zero crossing";
-    else if (fx.kept) text += " · kept after the run";
-  } else if (fx.kind === "shift") {
-    text = `fixture: shifted ${fx.shift_mm >= 0 ? "+" : ""}${num(fx.shift_mm, 1)} mm${fx.moving ? " (moving)" : " (held; Reset cell moves it home)"}`;
-  }
-  $("#fixture-text").textContent = text;
-  box.dataset.kind = fx.kind;
-  box.classList.toggle("moving", fx.moving);
-  box.hidden = false;
-  stop.hidden = !(fx.kind === "vibration" && fx.stops_at === null);
-}
-
-async function stopFixture(event) {
-  await guarded(event.target, $("#session-error"), async () => {
-    await api("/api/fixture/stop", { method: "POST" });
-    await fixture();
-  });
 }
 
 /** The viewer beside the panels (default) or across the page ("Full width"). */
@@ -127,13 +96,13 @@ function viewer(url) {
 }
 
 async function main() {
+  initFixture();
   initDemos();
   initModels();
   initRuns();
   initExperiments();
   $("#session-create").addEventListener("submit", createSession);
   $("#session-select").addEventListener("change", (e) => setSession(e.target.value));
-  $("#fixture-stop").addEventListener("click", stopFixture);
   $("#viewer-wide").addEventListener("click", () => setWide(!$(".layout").classList.contains("wide")));
   setWide(localStorage.getItem("lfd.viewerWide") === "1");
   // a studio bound off loopback needs its token on every change: ask once, again on a 401

@@ -23,8 +23,8 @@ from typing import Any
 import numpy as np
 
 from app.errors import Conflict, Unprocessable
-from app.schemas import LearnIn, RecordingStartIn, RunIn
-from app.services import demos, models
+from app.schemas import FixturePoseIn, LearnIn, RecordingStartIn, RunIn
+from app.services import demos, fixture, models
 from app.services.jobs import Job
 from app.services.studio import Studio
 from app.store import SAMPLE_SESSION
@@ -92,7 +92,7 @@ class StudioActions:
         self._learn = _Tracked()
         self._field = _Tracked()
         self._run = _Tracked()
-        self._described: int | None = -1  # the model learn_text describes
+        self._described: tuple[int | None, str] = (-1, "")  # (model, pose) learn_text shows
         self.refresh_lists()
 
     # -- teaching and recording -----------------------------------------------------------
@@ -112,6 +112,28 @@ class StudioActions:
 
     def set_scale(self, scale: float) -> None:
         self.st.sim.set_scale(scale)
+
+    # -- the jack ------------------------------------------------------------------------
+
+    def move_jack(self, x_mm: float, y_mm: float, yaw_deg: float) -> dict[str, Any]:
+        """Move the live jack (offsets from the default pose [mm, mm, deg]), as
+        ``PUT /api/fixture``; refused while recording or running, or out of range."""
+        body = FixturePoseIn.model_validate({"x_mm": x_mm, "y_mm": y_mm, "yaw_deg": yaw_deg})
+        return fixture.set_fixture_pose(self.st, body)
+
+    def live_pose(self) -> dict[str, float]:
+        """The live jack's pose: x_mm, y_mm, yaw_deg (offsets from the default pose)."""
+        return self.st.sim.cell.fixture_pose.as_mm_deg()
+
+    def pose_changed(self) -> None:
+        """The jack moved: redescribe the model (inside/outside its taught range) and
+        redraw a shown tube where the live pose puts it."""
+        self.refresh_lists()
+        if self.overlays.counts.get("tube") is not None and self.state.model_id is not None:
+            try:
+                self.show_reference()
+            except Exception:  # noqa: BLE001 - the model vanished: leave the tube
+                log.exception("redrawing the tube after the jack moved failed")
 
     # -- demonstrations --------------------------------------------------------------------
 
@@ -248,10 +270,14 @@ class StudioActions:
         s.models = [m for m in store.models.list(sid) if m["status"] == "ready"]
         if s.model_id is None and s.models:
             s.model_id = int(s.models[-1]["id"])
-        if self._learn.job is None and s.model_id != self._described:
-            self._described = s.model_id
+        live = self.live_pose()
+        key = (s.model_id, repr(sorted(live.items())))
+        if self._learn.job is None and key != self._described:
+            self._described = key
             ready = [m for m in s.models if m["id"] == s.model_id]
-            s.learn_text = gui_text.model_line(ready[0]) if ready else "no model yet: press Learn"
+            s.learn_text = (
+                gui_text.model_line(ready[0], live) if ready else "no model yet: press Learn"
+            )
 
     def poll(self) -> None:
         """Advance the status of the learning, field and run work started here."""
@@ -279,8 +305,9 @@ class StudioActions:
         self.refresh_lists()
         info = self.st.store.models.get(int(tr.model_id or 0))
         meta = info.get("metadata") or {}
-        self.state.learn_text = gui_text.model_line(info)
-        self._described = tr.model_id
+        live = self.live_pose()
+        self.state.learn_text = gui_text.model_line(info, live)
+        self._described = (tr.model_id, repr(sorted(live.items())))
         count = self.show_reference()
         self._notify_all(
             f"Model {tr.model_id} learned",

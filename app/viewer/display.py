@@ -19,6 +19,7 @@ websocket connects to the path ``/embed``) from one opened in its own tab.
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -62,16 +63,30 @@ class Display:
             ``set_arm``), or None.
         overlays: the shared overlays (what is drawn along the path).
         preview: the preview plug.
-        mouth: (3,) the jack's mouth at home [m] (the presets frame it).
+        mouth: where the jack's mouth is (the presets frame it): a function returning the
+            live mouth (3,) [m] (the jack may move), or a fixed (3,) point [m].
     """
 
     def __init__(
-        self, scene: Any, overlays: Overlays, preview: ReferencePreview, mouth: np.ndarray
+        self,
+        scene: Any,
+        overlays: Overlays,
+        preview: ReferencePreview,
+        mouth: Callable[[], np.ndarray] | np.ndarray,
     ) -> None:
         self._scene, self.overlays, self.preview = scene, overlays, preview
-        self.mouth = np.asarray(mouth, dtype=float)
+        if callable(mouth):
+            self._mouth: Callable[[], np.ndarray] = mouth
+        else:
+            fixed = np.asarray(mouth, dtype=float).copy()
+            self._mouth = lambda: fixed
         self.arm_choice = "auto"
         self.arm = "solid"
+
+    @property
+    def mouth(self) -> np.ndarray:
+        """(3,) the jack's mouth now [m], base frame (the presets frame it)."""
+        return np.asarray(self._mouth(), dtype=float)
 
     # -- the arm ----------------------------------------------------------------------
 

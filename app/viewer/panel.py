@@ -22,11 +22,13 @@ import viser
 import viser.uplot
 
 from app.errors import Unprocessable
+from app.schemas import FIXTURE_XY_MM, FIXTURE_YAW_DEG
 from app.viewer import text as gui_text
 from app.viewer.actions import StudioActions
 from app.viewer.camera import PRESETS
 from app.viewer.control import ControlLock, viewer_name
 from app.viewer.display import ARM_CHOICES, Display
+from app.viewer.fixture_gizmo import BUSY_MODES
 
 log = logging.getLogger("lfd_studio.gui")
 
@@ -64,11 +66,14 @@ class ClientPanel:
         control: ControlLock,
         notify: Notify,
         display: Display,
+        jack_errors: dict[int, str] | None = None,
     ) -> None:
         self.cid = client.client_id
         self.client = client
         self._actions, self._control, self._notify = actions, control, notify
         self._display = display
+        #: The last refusal to move the jack, per browser (shared with its jack gizmo).
+        self._jack_errors: dict[int, str] = {} if jack_errors is None else jack_errors
         #: This browser's camera follows the plug; the preset picked last.
         self.following = False
         self.camera_name = "overview"
@@ -80,6 +85,7 @@ class ClientPanel:
             self.take = gui.add_button("Take control", icon=viser.Icon.HAND_GRAB)
             self.give = gui.add_button("Release control", icon=viser.Icon.HAND_STOP)
         self._build_view(gui)
+        self._build_jack(gui)
         self._build_teach(gui)
         self._build_demos(gui)
         self._build_learn(gui)
@@ -100,6 +106,19 @@ class ClientPanel:
             self.arm = self._c(gui.add_dropdown("Arm", ARM_CHOICES, initial_value="auto"))
             self.arm_md = gui.add_markdown("arm: solid")
             self.legend = gui.add_html(self._display.overlays.legend_html())
+
+    def _build_jack(self, gui: Any) -> None:
+        xy, yaw = FIXTURE_XY_MM, FIXTURE_YAW_DEG
+        with gui.add_folder("Jack"):
+            self.jack_x = self._c(gui.add_number("Jack x [mm]", 0.0, min=-xy, max=xy, step=0.5))
+            self.jack_y = self._c(gui.add_number("Jack y [mm]", 0.0, min=-xy, max=xy, step=0.5))
+            self.jack_yaw = self._c(
+                gui.add_number("Jack yaw [deg]", 0.0, min=-yaw, max=yaw, step=0.5)
+            )
+            self.jack_move = self._c(gui.add_button("Move jack", icon=viser.Icon.ARROWS_MOVE))
+            self.jack_home = self._c(gui.add_button("Default pose", icon=viser.Icon.HOME))
+            self.jack_md = gui.add_markdown("jack: …")
+        self._jack = (self.jack_x, self.jack_y, self.jack_yaw, self.jack_move, self.jack_home)
 
     def _build_teach(self, gui: Any) -> None:
         st = self._actions.state
@@ -193,6 +212,13 @@ class ClientPanel:
             lambda: a.execute(self.dist.value, self.hz.value, self.amp.value, self.shift.value),
         )
         self._click(self.stop_run, a.stop_run)
+        self._click(
+            self.jack_move,
+            lambda: self._move_jack(
+                float(self.jack_x.value), float(self.jack_y.value), float(self.jack_yaw.value)
+            ),
+        )
+        self._click(self.jack_home, lambda: self._move_jack(0.0, 0.0, 0.0))
         self._changed(self.scale, lambda: a.set_scale(float(self.scale.value)))
         self._changed(self.session, self._pick_session)
         self._changed(self.model, lambda: a.select_model(self._picked(self.model)))
@@ -207,6 +233,14 @@ class ClientPanel:
         self.following, self.camera_name = name == "follow", name
         plug = self._actions.st.sim.snapshot().state.tcp_position
         self._run(lambda: self._display.camera(self.client, name, plug))
+
+    def _move_jack(self, x_mm: float, y_mm: float, yaw_deg: float) -> None:
+        try:
+            self._actions.move_jack(x_mm, y_mm, yaw_deg)
+        except Exception as exc:
+            self._jack_errors[self.cid] = _error_text(exc)
+            raise  # _run shows the notification
+        self._jack_errors.pop(self.cid, None)
 
     def _give(self) -> None:
         self._control.release(self.cid)
@@ -282,8 +316,10 @@ class ClientPanel:
         self._set(self.take, "disabled", self._control.holder is not None)
         self._set(self.give, "disabled", not mine)
         rec = snap.recording
+        busy = snap.mode in BUSY_MODES
         for h in self._controls:
             off = not mine or (h is self.record and rec is not None)
+            off = off or (busy and h in self._jack)
             self._set(h, "disabled", off or (h is self.stop_rec and rec is None))
         self._set(self.scale, "value", round(float(snap.scale), 2))
         self._set(self.rec_md, "content", _rec_line(rec))
@@ -296,6 +332,7 @@ class ClientPanel:
         self._set(self.run_md, "content", st.run_text)
         self._set(self.scene_md, "content", f"Scene: {scene_text}")
         self._view()
+        self._jack_view(busy)
         self._lists(st)
 
     def _view(self) -> None:
@@ -309,6 +346,16 @@ class ClientPanel:
             self._set(self.scrub, "value", round(d.preview.at, 2))
         self._set(self.animate, "value", d.preview.playing)
         self._set(self.preview_md, "content", d.preview_line())
+
+    def _jack_view(self, busy: bool) -> None:
+        pose = self._actions.live_pose()
+        for handle, key in zip(self._jack[:3], ("x_mm", "y_mm", "yaw_deg"), strict=True):
+            self._set(handle, "value", round(float(pose[key]), 2))
+        self._set(
+            self.jack_md,
+            "content",
+            gui_text.jack_panel_line(pose, busy, self._jack_errors.get(self.cid)),
+        )
 
     def _lists(self, st: Any) -> None:
         sessions = tuple(st.sessions or [st.session])

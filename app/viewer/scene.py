@@ -85,12 +85,7 @@ class StudioScene:
         if lite:
             server.scene.configure_environment_map(None)
             server.scene.configure_default_lights(True, cast_shadow=False)
-        self.focus = np.zeros(3) if focus is None else np.asarray(focus, dtype=float)
-        start = preset("overview", self.focus)
-        server.initial_camera.fov = np.deg2rad(start.fov_deg)
-        server.initial_camera.look_at = start.look_at
-        server.initial_camera.position = start.position
-        server.initial_camera.up = start.up
+        self.refocus(np.zeros(3) if focus is None else focus)
         self._data = mujoco.MjData(model)  # this thread's copy, the one mjviser reads
         self._pending: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None
         self._cond = threading.Condition()
@@ -101,6 +96,17 @@ class StudioScene:
         self.update_wall = Timings()  # wall time of the same, waits for the GIL included
         self._thread = threading.Thread(target=self._loop, name="lfd-scene", daemon=True)
         self._thread.start()
+
+    def refocus(self, focus: np.ndarray) -> None:
+        """Start new browsers at the overview of a jack whose mouth is at ``focus`` (3,)
+        [m] (browsers already connected keep their camera)."""
+        self.focus = np.asarray(focus, dtype=float).copy()
+        start = preset("overview", self.focus)
+        cam = self.server.initial_camera
+        cam.fov = np.deg2rad(start.fov_deg)
+        cam.look_at = start.look_at
+        cam.position = start.position
+        cam.up = start.up
 
     def offer(self, data: mujoco.MjData) -> None:
         """Copy the body poses of ``data`` for the next frame (called by the simulation

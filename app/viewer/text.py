@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from app.schemas import FIXTURE_XY_MM, FIXTURE_YAW_DEG
+from app.services.models import pose_inside
 from app.viewer.gizmo import DragReport
 
 __all__ = [
@@ -18,6 +20,9 @@ __all__ = [
     "drag_line",
     "field_line",
     "model_line",
+    "jack_panel_line",
+    "pose_line",
+    "poses_line",
     "quality_report",
     "readout",
     "run_live",
@@ -94,12 +99,73 @@ def quality_report(meta: dict[str, Any]) -> str:
     )
 
 
-def model_line(info: dict[str, Any]) -> str:
+def model_line(info: dict[str, Any], live: dict[str, float] | None = None) -> str:
+    """A ready model: demos, duration, quality report; with the live jack pose ``live``
+    (x_mm, y_mm, yaw_deg) also where it was taught and whether ``live`` lies inside."""
     meta = info.get("metadata") or {}
-    return (
+    line = (
         f"model {info['id']} ready: {len(info.get('demo_ids') or [])} demos, "
         f"{float(meta.get('duration_s') or 0):.1f} s  \n{quality_report(meta)}"
     )
+    return line if live is None else f"{line}  \n{poses_line(meta, live)}"
+
+
+_DEFAULT_POSE = {"x_mm": 0.0, "y_mm": 0.0, "yaw_deg": 0.0}
+
+
+def _signed(v: float) -> str:
+    return f"{'+' if v >= 0 else '−'}{abs(v):.1f}"
+
+
+def _span(values: list[float], unit: str) -> str:
+    lo, hi = min(values), max(values)
+    return f"{_signed(lo)}{unit}" if hi - lo < 0.05 else f"{_signed(lo)}…{_signed(hi)}{unit}"
+
+
+def pose_line(pose: dict[str, float]) -> str:
+    """A jack pose (offsets from the default): ``x +20.0 mm, y −15.0 mm, yaw +10.0°``."""
+    return (
+        f"x {_signed(pose['x_mm'])} mm, y {_signed(pose['y_mm'])} mm, "
+        f"yaw {_signed(pose['yaw_deg'])}°"
+    )
+
+
+def jack_panel_line(pose: dict[str, float], busy: bool, error: str | None) -> str:
+    """The panel's jack line: the live pose, the allowed range, why it cannot move now,
+    and the last refusal."""
+    at = "default pose" if not any(abs(v) > 1e-9 for v in pose.values()) else pose_line(pose)
+    lines = [
+        f"jack: {at}  \nallowed: x, y within ±{FIXTURE_XY_MM:g} mm, yaw within "
+        f"±{FIXTURE_YAW_DEG:g}° (or drag the gizmo at the jack)"
+    ]
+    if busy:
+        lines.append("a run or a recording is active: the jack stays where it is")
+    if error:
+        lines.append(f"**refused**: {error}")
+    return "  \n".join(lines)
+
+
+def poses_line(meta: dict[str, Any], live: dict[str, float]) -> str:
+    """Where a model was taught (the range of its demonstrations' jack poses), whether it
+    is task-parameterised, and whether the live pose ``live`` lies inside that range."""
+    taught = meta.get("taught_poses") or [_DEFAULT_POSE]
+    distinct = {tuple(round(p[k], 3) for k in _DEFAULT_POSE) for p in taught}
+    ranges = ", ".join(
+        f"{k.split('_')[0]} {_span([p[k] for p in taught], unit)}"
+        for k, unit in (("x_mm", " mm"), ("y_mm", " mm"), ("yaw_deg", "°"))
+    )
+    where = (
+        f"taught at {len(distinct)} poses: {ranges}"
+        if len(distinct) > 1
+        else (f"taught at {ranges}")
+    )
+    kind = "task-parameterised" if meta.get("task_frames") else "plain (base frame)"
+    inside = (
+        "live pose inside the taught range"
+        if pose_inside(taught, live)
+        else "**live pose outside the taught range**"
+    )
+    return f"jack: {where} · {kind} · {inside}"
 
 
 def field_line(model_id: int, verdict: dict[str, Any]) -> str:

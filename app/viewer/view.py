@@ -13,7 +13,10 @@ simulation thread) and
   lets idle gizmos follow the TCP, samples the force for the plot, and warns
   every browser when the force reaches the limit; moves the cameras that follow
   the plug and the animated preview plug (:mod:`app.viewer.display`);
-* at 10 Hz: advances the background work (:meth:`StudioActions.poll`), applies
+* at 10 Hz: shows the jack gizmos (:mod:`app.viewer.fixture_gizmo`) unless a run or
+  a recording is active, at the live pose; when the jack moved, redescribes the
+  model, redraws a shown tube and refocuses new browsers' starting camera;
+  advances the background work (:meth:`StudioActions.poll`), applies
   the arm's look and redraws the panels' text;
 * at 5 Hz: sends the Fx/Fy/Fz plot of the last 10 s;
 * at 1 Hz: re-reads the store's lists (sessions, demonstrations, models).
@@ -36,6 +39,7 @@ from app.viewer.actions import StudioActions
 from app.viewer.camera import CAMERA_DIRECTION
 from app.viewer.control import ControlLock
 from app.viewer.display import Display, is_embedded
+from app.viewer.fixture_gizmo import FixtureGizmos
 from app.viewer.gizmo import HapticGizmos
 from app.viewer.overlays import Overlays
 from app.viewer.panel import ClientPanel
@@ -76,9 +80,14 @@ class StudioGui:
         self.control = ControlLock()
         self.overlays = Overlays(server, force_offset=force_offset())
         self.gizmos = HapticGizmos(st.sim, self.control, self.notify)
+        self.jack_gizmos = FixtureGizmos(st, self.control, self.notify)
         cell = st.sim.cell
         self.preview = ReferencePreview(server, plug_mesh(cell.model, cell.tcp_site))
-        self.display = Display(st.scene, self.overlays, self.preview, cell.mouth_home)
+        # the presets frame the live mouth (the jack may move)
+        self.display = Display(
+            st.scene, self.overlays, self.preview, lambda: st.sim.cell.jack_frame().origin
+        )
+        self._pose = cell.fixture_pose
         self.actions = StudioActions(st, self.overlays, self.notify_all, self.preview)
         self._panels: dict[int, ClientPanel] = {}
         self._plot: deque[tuple[float, float, float, float]] = deque(
@@ -102,14 +111,21 @@ class StudioGui:
         if is_embedded(self.server, client):  # the page's view: the 3-D view first
             client.gui.main_panel.minimize()
         self._panels[cid] = ClientPanel(
-            client, self.actions, self.control, self.notify, self.display
+            client,
+            self.actions,
+            self.control,
+            self.notify,
+            self.display,
+            self.jack_gizmos.last_error,
         )
         self.gizmos.attach(client, self.st.sim.snapshot().state.tcp_position)
+        self.jack_gizmos.attach(client)
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
         cid = client.client_id
         self._panels.pop(cid, None)
         self.gizmos.detach(cid)
+        self.jack_gizmos.detach(cid)
         self.control.release(cid)
 
     def notify(self, client_id: int, title: str, body: str, color: str = "blue") -> None:
@@ -159,6 +175,7 @@ class StudioGui:
         if n % 30 == 0:
             self.actions.refresh_lists()
         if n % 3 == 0:
+            self._jack(snap.mode)
             self.actions.poll()
             self.display.sync()
             text = self.overlays.describe()
@@ -168,6 +185,19 @@ class StudioGui:
             data = self._plot_data()
             for panel in list(self._panels.values()):
                 panel.set_plot(data)
+
+    def _jack(self, mode: str) -> None:
+        """The jack gizmos (shown unless busy, at the live pose); when the jack moved,
+        the model line, a shown tube and new browsers' starting camera follow it."""
+        self.jack_gizmos.sync(mode)
+        pose = self.st.sim.cell.fixture_pose
+        if pose == self._pose:
+            return
+        self._pose = pose
+        self.actions.pose_changed()
+        scene = getattr(self.st, "scene", None)
+        if scene is not None:
+            scene.refocus(self.st.sim.cell.jack_frame().origin)
 
     def _plot_data(self) -> tuple[np.ndarray, ...]:
         a = np.array(self._plot, dtype=np.float64).reshape(-1, 4)
@@ -194,3 +224,4 @@ class StudioGui:
         self._stop.set()
         self._thread.join(5.0)
         self.gizmos.stop()
+        self.jack_gizmos.stop()

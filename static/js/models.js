@@ -6,6 +6,7 @@ import { LineChart, forceSeries } from "./charts.js";
 import { phaseChart, phaseOutliers } from "./phasechart.js";
 import { $, guarded, h, num, progressBar, showError, when } from "./dom.js";
 import { selectedDemoIds } from "./demos.js";
+import { insideBadge, posesCell, posesSentence, taughtText } from "./poses.js";
 import { demoName, emit, on, state } from "./state.js";
 
 let phaseMode = "stacked";
@@ -40,6 +41,7 @@ function renderTable() {
       h("td", { class: "num" }, m.demo_ids.length),
       h("td", { class: "num" }, m.params?.clusters ?? "–"),
       h("td", { class: "num" }, m.params?.components ?? "–"),
+      posesCell(m),
       h("td", {}, h("span", { class: `status ${m.status}` }, m.status)),
       h("td", {}, dry ? h("span", { class: dry.safe ? "yes" : "no" }, dry.safe ? "safe" : "unsafe") : "–"),
     );
@@ -150,7 +152,24 @@ function summaryCards(m, q) {
     card("Outliers (DTW)", outliers.length ? outliers.join(", ") : "none", `threshold ${num(q.outlier_threshold, 2)} per sample`, outliers.length ? "warn" : "good"),
     card("Dry run", dry.safe ? "safe" : "unsafe", dry.safe ? `clearance ${num(dry.min_clearance_mm, 3)} mm, max ${num(dry.max_predicted_force_n, 2)} N` : (dry.reasons || []).join("; "), dry.safe ? "good" : "bad"),
     card("Learning time", `${num(total, 2)} s`, Object.entries(t).map(([k, v]) => `${k} ${num(v, 2)}`).join(", ")),
+    m.poses ? posesCard(m.poses) : null,
   );
+}
+
+/** The card on the jack's poses: taught where, task-parameterised or not, live inside. */
+function posesCard(p) {
+  const c = card("Jack poses", p.task_parameterised ? "task-parameterised" : "plain (base frame)", null, p.live_inside ? "good" : "bad");
+  c.id = "model-poses";
+  c.append(h("div", { class: "card-note" }, taughtText(p)), h("div", { class: "card-note" }, insideBadge(p)), h("div", { class: "card-note" }, posesSentence(p)));
+  return c;
+}
+
+/** The jack moved: the list's inside/outside badges and the shown model's poses card. */
+async function fixtureMoved() {
+  await loadModels();
+  const old = $("#model-poses");
+  const m = shown && state.models.find((x) => x.id === shown.id);
+  if (old && m && m.poses) old.replaceWith(posesCard(m.poses));
 }
 
 function perDemoTable(m, q) {
@@ -230,5 +249,6 @@ export function initModels() {
     loadModels();
   });
   on("demos", () => shown && showModel(shown.id));
+  on("fixture", fixtureMoved);
   updateSelection([]);
 }

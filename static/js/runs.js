@@ -4,6 +4,7 @@
 import { api, poll, qs } from "./api.js";
 import { LineChart, forceSeries } from "./charts.js";
 import { $, guarded, h, num, progressBar, showError, when, yesNo } from "./dom.js";
+import { insideBadge, taughtText } from "./poses.js";
 import { emit, on, state } from "./state.js";
 
 let watching = null; // AbortController of the run being polled
@@ -17,6 +18,20 @@ function modelOptions() {
   const ready = state.models.filter((m) => m.status === "ready");
   sel.replaceChildren(...ready.map((m) => h("option", { value: m.id, selected: m.id === state.modelId }, `#${m.id} (${m.demo_ids.length} demos)`)));
   if (!ready.length) sel.append(h("option", { value: "" }, "no ready model: learn one first"));
+  poseNote();
+}
+
+/** Where the chosen model was taught and whether the live jack lies inside that range. */
+function poseNote() {
+  const note = $("#run-pose");
+  const m = state.models.find((x) => x.id === Number($("#run-model").value));
+  if (!m || !m.poses) {
+    note.hidden = true;
+    return;
+  }
+  const p = m.poses;
+  note.replaceChildren(`Model #${m.id}: ${p.task_parameterised ? "task-parameterised, " : ""}${taughtText(p)}`, insideBadge(p));
+  note.hidden = false;
 }
 
 function disturbance() {
@@ -207,6 +222,7 @@ export function initRuns() {
   );
   $("#run-model").addEventListener("change", (e) => {
     state.modelId = Number(e.target.value) || null;
+    poseNote();
     emit("model-chosen", state.modelId);
   });
   // typing in a disturbance's fields chooses that disturbance
