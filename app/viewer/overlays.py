@@ -310,7 +310,7 @@ class Overlays:
 
     def describe(self) -> str:
         """One line saying what is drawn, e.g. ``force arrow: 2.1 N ok · tube: 150
-        ellipsoids · field: 81 arrows``."""
+        ellipsoids ending at (500.0, 0.0, 85.3) mm · field: 81 arrows``."""
         units = {
             "tube": "ellipsoids",
             "expected_force": "arrows",
@@ -318,7 +318,20 @@ class Overlays:
             "field": "arrows",
         }
         parts = [f"{k}: {n} {u}" for k, u in units.items() if (n := self.counts.get(k)) is not None]
+        end = self.tube_end()
+        if end is not None and parts:  # where the tube ends: in the jack it was drawn for
+            x, y, z = (end * 1e3).round(1)
+            parts[0] += f" ending at ({x:.1f}, {y:.1f}, {z:.1f}) mm"
         return " · ".join([self.force_text, *parts])
+
+    def tube_end(self) -> np.ndarray | None:
+        """(3,) the centre of the tube's last ellipsoid as its scene node holds it [m]
+        (the reference's end: the plug seated in the jack), or None with no tube."""
+        node = self._nodes.get("tube")
+        positions = getattr(node, "batched_positions", None)
+        if positions is None or len(positions) == 0:
+            return None
+        return np.asarray(positions[-1], dtype=float).copy()
 
     # -- internals -----------------------------------------------------------------
 

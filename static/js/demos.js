@@ -1,7 +1,7 @@
 // Demonstrations panel: table, selection (for learning), force plot, download, import,
 // delete and scripted synthesis.
 
-import { api, poll, qs } from "./api.js";
+import { ApiError, api, poll, qs } from "./api.js";
 import { LineChart, forceSeries } from "./charts.js";
 import { $, confirmButton, guarded, h, num, progressBar, showError, yesNo } from "./dom.js";
 import { emit, on, state } from "./state.js";
@@ -125,9 +125,10 @@ async function synthesize(event) {
   const btn = $("#synth-btn");
   const box = $("#synth-progress");
   await guarded(btn, $("#demos-error"), async () => {
-    const job = await api("/api/demos/synthesize", {
-      json: { session: state.session, count: Number($("#synth-count").value), seed: Number($("#synth-seed").value) },
-    });
+    const body = { session: state.session, count: Number($("#synth-count").value), seed: Number($("#synth-seed").value) };
+    const poses = parsePoses($("#synth-poses").value);
+    if (poses) body.fixture_poses = poses;
+    const job = await api("/api/demos/synthesize", { json: body });
     const bar = progressBar();
     box.replaceChildren(h("span", {}, "Synthesising"), bar.el);
     box.hidden = false;
@@ -143,6 +144,23 @@ async function synthesize(event) {
       box.hidden = true;
       await loadDemos();
     }
+  });
+}
+
+/**
+ * The synthesis form's jack poses: "x,y,yaw; x,y,yaw" (mm, mm, deg) as
+ * [{x_mm, y_mm, yaw_deg}, ...], or null when empty (the live pose). Numbers are sent as
+ * typed, so the API names a value out of range.
+ */
+export function parsePoses(text) {
+  const items = text.split(";").map((s) => s.trim()).filter(Boolean);
+  if (!items.length) return null;
+  return items.map((item, i) => {
+    const v = item.split(",").map((s) => s.trim());
+    if (v.length !== 3 || v.some((s) => s === "" || !Number.isFinite(Number(s)))) {
+      throw new ApiError(0, "invalid_poses", `jack pose ${i + 1} (${JSON.stringify(item)}) must be three numbers x_mm,y_mm,yaw_deg; poses are separated by ';'`);
+    }
+    return { x_mm: Number(v[0]), y_mm: Number(v[1]), yaw_deg: Number(v[2]) };
   });
 }
 
