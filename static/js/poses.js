@@ -28,24 +28,26 @@ export function taughtText(poses) {
   return d.length === 1 ? `taught at ${ranges}` : `taught at ${d.length} poses: ${ranges}`;
 }
 
-/** The inside/outside badge for the live pose. */
-export function insideBadge(poses) {
+/** The inside/outside badge for the live pose ("live pose inside the taught range"; `short`
+ * leaves out "live pose" where a column header says it). */
+export function insideBadge(poses, short = false) {
+  const lead = short ? "" : "live pose ";
   return poses.live_inside
-    ? h("span", { class: "pose-badge inside", dataset: { inside: "1" } }, "live pose inside the taught range")
-    : h("span", { class: "pose-badge outside", dataset: { inside: "0" } }, "live pose outside the taught range");
+    ? h("span", { class: "pose-badge inside", dataset: { inside: "1" } }, `${lead}inside the taught range`)
+    : h("span", { class: "pose-badge outside", dataset: { inside: "0" } }, `${lead}outside the taught range`);
 }
 
-/** The models table's cell: "1 pose" / "3 poses", a task-parameterised tag, the badge. */
+/** The models table's cell: "1 pose" / "3 poses", a task-parameterised tag; the badge below. */
 export function posesCell(m) {
   const p = m.poses;
   if (!p) return h("td", { class: "poses-cell" }, "–");
   const n = distinctPoses(p.taught).length;
   return h(
     "td",
-    { class: "poses-cell", title: taughtText(p) },
-    `${n} pose${n === 1 ? "" : "s"}`,
-    p.task_parameterised ? h("span", { class: "tag", title: "follows the jack's pose" }, "task-parameterised") : null,
-    insideBadge(p),
+    { class: "poses-cell", title: `${taughtText(p)}; the badge: where the live jack stands` },
+    h("div", {}, `${n} pose${n === 1 ? "" : "s"}`,
+      p.task_parameterised ? h("span", { class: "tag", title: "follows the jack's pose" }, "task-parameterised") : null),
+    h("div", {}, insideBadge(p, true)),
   );
 }
 
