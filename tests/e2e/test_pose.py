@@ -5,8 +5,10 @@ bar shows the pose). Demonstrations synthesised at poses around it (the page's
 synthesis form) teach a task-parameterised model: the models list says so and that
 the live pose lies inside the taught range, and says "outside" when the jack leaves
 that range. Executed in real time at the moved jack, the model inserts (the page
-shows success) while the pose fields are disabled. In the viser view the close-up
-frames the moved jack and the tube is drawn at it: the scene line reports where the
+shows success) while the pose fields are disabled. In the viser view (its own tab;
+the page's embedded view is not loaded, so that its software WebGL leaves the CPU to
+the studio) the panel's model line says where the model was taught, the close-up
+frames the moved jack, and the tube is drawn at it: the scene line reports where the
 tube's scene node ends, which must be in the moved jack's mouth. The jack goes back
 to its default pose through the viser panel's "Default pose" button.
 """
@@ -14,7 +16,7 @@ to its default pose through the viser panel's "Default pose" button.
 from __future__ import annotations
 
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -22,9 +24,8 @@ import numpy as np
 
 from app.viewer.camera import preset
 from tests.e2e.conftest import Studio, shot
-from tests.e2e.test_page import _open
-from tests.e2e.test_viewer import _camera, _pixels, _select, _wait_text
 from tests.e2e.test_viewer import _open as _open_viewer
+from tests.e2e.test_viewer import _select, _wait_text
 
 SESSION = "jack-poses"
 MOVED = {"x_mm": 20.0, "y_mm": -15.0, "yaw_deg": 10.0}
@@ -34,7 +35,7 @@ OUTSIDE = {"x_mm": -40.0, "y_mm": 30.0, "yaw_deg": -20.0}
 _END = re.compile(r"tube: \d+ ellipsoids ending at \(([^)]*)\) mm")
 
 
-def _apply(page: Any, pose: dict[str, float]) -> None:
+def _apply(page: Any, pose: Mapping[str, float]) -> None:
     page.fill("#pose-x", f"{pose['x_mm']:g}")
     page.fill("#pose-y", f"{pose['y_mm']:g}")
     page.fill("#pose-yaw", f"{pose['yaw_deg']:g}")
@@ -65,7 +66,14 @@ def test_the_jack_moves_from_the_page_and_a_model_taught_around_it_inserts_there
 
 
 def _page_part(studio: Studio, new_page: Callable[..., Any], artifacts: Path) -> None:
-    page, errors = _open(new_page, studio)
+    page = new_page()
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    # the 3-D view is checked in its own tab below: here its software-WebGL rendering
+    # would only take the CPU the studio's synthesis, learning and run need
+    page.route(studio.viser_url.rstrip("/") + "/**", lambda route: route.abort())
+    page.goto(studio.url + "/", wait_until="domcontentloaded")
+    page.wait_for_selector("body[data-ready='1']")
     assert page.locator("#fixture-pose").inner_text() == "jack: default pose"
     rng = page.locator("#pose-range").inner_text()
     assert "±60 mm" in rng and "±30°" in rng, rng
@@ -145,7 +153,6 @@ def _page_part(studio: Studio, new_page: Callable[..., Any], artifacts: Path) ->
     page.locator("#runs-panel").scroll_into_view_if_needed()
     shot(page, artifacts, "pose_run_success")
     assert errors == []
-    page.context.close()  # its embedded view held control: free it for the viewer below
 
 
 def _viewer_part(studio: Studio, new_page: Callable[..., Any], artifacts: Path) -> None:
@@ -160,8 +167,7 @@ def _viewer_part(studio: Studio, new_page: Callable[..., Any], artifacts: Path) 
         _select(page, "Model", f"model {model_id}")
         line = _wait_text(page, rf"model {model_id} ready", timeout=30)
         assert "task-parameterised · live pose inside the taught range" in line, line
-        # the close-up frames the moved jack (the browser reports where it looks)
-        _camera(page, "Jack close-up", "jack", preset("jack", mouth).look_at)
+        page.get_by_role("button", name="Jack close-up", exact=True).click()
         page.get_by_role("button", name="Show tube").click()
         scene = _wait_text(page, r"Scene: .*tube: \d+ ellipsoids ending at", timeout=30)
         m = _END.search(scene)
@@ -170,10 +176,14 @@ def _viewer_part(studio: Studio, new_page: Callable[..., Any], artifacts: Path) 
         # the reference ends with the plug seated in the moved jack (15 mm deep)
         assert np.linalg.norm(end[:2] - mouth[:2]) < 1.5e-3, (end, mouth)
         assert mouth[2] - 0.02 < end[2] < mouth[2] - 0.008, (end, mouth)
-        _pixels(page, artifacts, "pose_viewer_tube")
-        page.get_by_role("button", name="Hide tube").click()
+        # the close-up frames the moved jack: the browser reports where its camera looks
+        x, y, z = preset("jack", mouth).look_at * 1e3
+        _wait_text(page, rf"camera: jack · looking at \({x:.1f}, {y:.1f}, {z:.1f}\) mm")
+        page.mouse.move(30, 880)  # off the scene
+        shot(page, artifacts, "pose_viewer_tube")
         page.get_by_role("button", name="Default pose").click()
         _wait_text(page, r"^jack: default pose", timeout=30)
         assert studio.http.get("/api/fixture").json()["default"] is True
-    finally:
-        _select(page, "Session", "sample")  # the panel's session is shared: put it back
+    finally:  # the panel's view state is shared: leave it as the other tests expect it
+        page.get_by_role("button", name="Hide tube").click()
+        _select(page, "Session", "sample")
