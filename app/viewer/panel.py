@@ -119,6 +119,7 @@ class ClientPanel:
             self.jack_home = self._c(gui.add_button("Default pose", icon=viser.Icon.HOME))
             self.jack_md = gui.add_markdown("jack: …")
         self._jack = (self.jack_x, self.jack_y, self.jack_yaw, self.jack_move, self.jack_home)
+        self._jack_ids = {id(h) for h in self._jack}
 
     def _build_teach(self, gui: Any) -> None:
         st = self._actions.state
@@ -319,7 +320,7 @@ class ClientPanel:
         busy = snap.mode in BUSY_MODES
         for h in self._controls:
             off = not mine or (h is self.record and rec is not None)
-            off = off or (busy and h in self._jack)
+            off = off or (busy and id(h) in self._jack_ids)
             self._set(h, "disabled", off or (h is self.stop_rec and rec is None))
         self._set(self.scale, "value", round(float(snap.scale), 2))
         self._set(self.rec_md, "content", _rec_line(rec))
