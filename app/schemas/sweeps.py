@@ -1,0 +1,72 @@
+"""Sweeps: robustness maps over a stored model."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import Field
+
+from app.schemas.base import Body, Finite, Out, SessionName
+
+# -- sweeps (robustness maps over a stored model) -----------------------------------------
+
+SweepBackend = Literal["serial", "process", "ray"]
+#: The design fields of a sweep body, as :meth:`sim.sweep.SweepDesign.from_dict` reads them.
+SWEEP_DESIGN_FIELDS = ("grid", "random", "samples", "fixed", "seed", "start_s")
+
+
+class SweepIn(Body):
+    """A sweep: one headless execution of model ``model_id`` per case of the design."""
+
+    model_id: int = Field(description="a ready model")
+    session: SessionName | None = Field(None, description="default: the model's session")
+    grid: dict[str, Any] | None = Field(
+        None,
+        description="grid design: axis -> list of values, or {min, max, num}; every "
+        "combination is a case (axes: amplitude_mm, frequency_hz, shift_mm, controller, "
+        "k_adm_n_per_m, rc, rc_vibration, rc_translation, force_limit_n, seed)",
+    )
+    random: dict[str, Any] | None = Field(
+        None, description="random design: axis -> {min, max} or a list of choices"
+    )
+    samples: int | None = Field(
+        None, ge=1, le=100_000, description="random design: number of seeded cases"
+    )
+    fixed: dict[str, Any] | None = Field(None, description="axes held at one value")
+    seed: int = Field(0, ge=0, le=2**31 - 1, description="the design's seed")
+    start_s: Finite = Field(
+        0.0, ge=0.0, le=60.0, description="skip the reference's first seconds [s]"
+    )
+    backend: SweepBackend = Field("process", description="serial, process (default) or ray")
+    ray_address: str | None = Field(
+        None, min_length=1, max_length=200, description="ray: the cluster to join ('auto')"
+    )
+
+    def design(self) -> dict[str, Any]:
+        """The design fields that were given."""
+        data = self.model_dump()
+        return {k: data[k] for k in SWEEP_DESIGN_FIELDS if data[k] is not None}
+
+
+class SweepOut(Out):
+    id: int
+    session_id: int
+    model_id: int | None
+    design: dict[str, Any]
+    backend: str
+    cases: int = Field(description="cases in the design")
+    done: int = Field(description="cases finished (rows stored)")
+    outcomes: dict[str, int] = Field(description="finished cases per outcome")
+    progress: float = Field(description="0 to 1")
+    status: Literal["queued", "running", "succeeded", "failed", "stopped", "interrupted"]
+    active: bool
+    error: str | None
+    created: float
+    started: float | None
+    finished: float | None
+    axes: list[str] = Field(description="the swept axes, in design order")
+    rows: list[dict[str, Any]] | None = Field(
+        None,
+        description="finished cases by index: params, outcome, classification, stop_s [s], "
+        "peak_force_n [N], mean_abs_force_n (3) [N], amplitude_estimate_mm, duration_s [s]",
+    )
