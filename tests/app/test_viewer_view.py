@@ -49,11 +49,12 @@ def test_scrubbing_moves_the_preview_plug_to_the_reference_at_t(server, cell) ->
     assert preview.duration == pytest.approx(7.3)
     for at in (0.0, 1.234, 5.5, 7.3):
         drawn = preview.scrub(at)
-        assert drawn is not None
+        assert drawn is not None and preview.position is not None
         np.testing.assert_allclose(preview.position, reference_at(t, p, at), atol=1e-9)
         k = int(np.searchsorted(t, at))
         assert np.linalg.norm(drawn - p[min(k, len(t) - 1)]) < 2e-4  # near the sample
     preview.scrub(99.0)  # clamped to the end
+    assert preview.position is not None
     np.testing.assert_allclose(preview.position, p[-1])
     preview.scrub(2.0)
     preview.play(True)

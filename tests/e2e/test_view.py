@@ -73,7 +73,7 @@ def test_each_camera_preset_frames_its_part_of_the_cell(
         across = 0.01 * cam.r  # 20 mm across the view at the jack
         wide = np.linalg.norm(cam.project(mouth + across) - cam.project(mouth - across))
         if name == "overview":  # the whole cell: the arm's base and the jack at once
-            base = cam.project([0.0, 0.0, 0.08])
+            base = cam.project(np.array([0.0, 0.0, 0.08]))
             assert 0 < base[0] < W and 0 < base[1] < H, base
             assert _near(a.min(axis=-1) > 150, base, 25) > 50, "no white arm base"
             assert wide < 30, wide
@@ -91,7 +91,7 @@ def test_each_camera_preset_frames_its_part_of_the_cell(
     studio.http.post("/api/teach/release")
     moved = studio.wait(
         lambda: studio.http.get("/api/state").json(),
-        lambda s: (
+        lambda s: bool(
             np.linalg.norm(np.array(s["tcp_velocity"][:3])) < 1e-3
             and np.linalg.norm(np.array(s["tcp_position"]) - tcp) > 0.015
         ),

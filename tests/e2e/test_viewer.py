@@ -155,7 +155,7 @@ def _settled(studio: Studio) -> dict[str, Any]:
     """The state once the arm has stopped moving (|v| < 1 mm/s)."""
     return studio.wait(
         lambda: _state(studio),
-        lambda s: np.linalg.norm(s["tcp_velocity"][:3]) < 1e-3,
+        lambda s: bool(np.linalg.norm(s["tcp_velocity"][:3]) < 1e-3),
         timeout=20,
     )
 

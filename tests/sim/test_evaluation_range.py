@@ -7,6 +7,8 @@ demonstrations; the estimator never reads the fixture's ground truth.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -41,9 +43,9 @@ def test_amplitude_estimate_within_15_percent_once_trusted(reference, freq):
 @pytest.mark.parametrize("freq", [0.25, 3.0])
 def test_15mm_vibration_stops_within_a_period_before_the_latch(reference, freq):
     res = _run(reference, Disturbance(kind="vibration", amplitude=0.0015, frequency=freq))
-    s = res.summary
+    s: dict[str, Any] = dict(res.summary)
     assert res.outcome == "stopped"
-    assert s["stop_s"] - s["onset_s"] <= 1.0 / freq
+    assert float(s["stop_s"]) - float(s["onset_s"]) <= 1.0 / freq
     assert not s["stop_too_late"] and not s["latch"]
     kinds = [e["kind"] for e in res.record.events]
     assert kinds.index("stop") < kinds.index("hold") < kinds.index("backed_off")
@@ -82,9 +84,10 @@ def test_stop_after_the_latch_is_reported_too_late(reference):
     cfg = EvaluationConfig()
     assert cfg.amplitude_threshold == pytest.approx(0.0011)
     res = _run(reference, Disturbance(kind="vibration", amplitude=0.0012, frequency=0.2))
-    s = res.summary
+    s: dict[str, Any] = dict(res.summary)
     # either stopped before the latch, or the report says it came too late
     assert res.outcome == "stopped"
     stop = next(e for e in res.record.events if e["kind"] == "stop")
     assert s["stop_too_late"] == ("too late" in stop["reason"])
-    assert s["stop_too_late"] == (s["latch_s"] is not None and s["latch_s"] <= s["stop_s"])
+    latch_s = s["latch_s"]
+    assert s["stop_too_late"] == (latch_s is not None and float(latch_s) <= float(s["stop_s"]))

@@ -4,6 +4,7 @@ the paper's vibration experiment, the safety stop, classification, the dry run."
 from __future__ import annotations
 
 import threading
+from typing import Any
 
 import numpy as np
 import pytest
@@ -76,9 +77,9 @@ def test_2mm_vibration_stops_safely_within_2s_of_onset(reference):
     res = Executor(Cell(), reference, cfg).run(
         Disturbance(kind="vibration", amplitude=0.002, frequency=1.0)
     )
-    s = res.summary
+    s: dict[str, Any] = dict(res.summary)
     assert res.outcome == "stopped" and s["stopped"]
-    assert s["stop_s"] - s["onset_s"] <= 2.0
+    assert float(s["stop_s"]) - float(s["onset_s"]) <= 2.0
     stops = [e for e in res.record.events if e["kind"] == "stop"]
     assert len(stops) == 1 and "vibration amplitude" in stops[0]["reason"]
     assert stops[0]["t"] == pytest.approx(s["stop_s"], abs=0.02)
