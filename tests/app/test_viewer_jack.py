@@ -6,6 +6,7 @@ taught and whether the live pose lies inside that range."""
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -94,8 +95,13 @@ def test_a_release_without_control_or_while_recording_is_refused(jack) -> None:
     assert notices and notices[-1][1] == "Jack not moved" and "recording" in notices[-1][2]
     assert "recording" in gizmos.last_error[1]
     assert client.get("/api/fixture").json()["x_mm"] == before["x_mm"]
-    demo = client.post("/api/recordings/stop").json()
-    client.delete(f"/api/demos/{demo['id']}")
+    deadline = time.monotonic() + 10.0  # a demonstration needs 2 samples (10 ms apart)
+    while client.get("/api/recordings").json().get("samples", 0) < 2:
+        assert time.monotonic() < deadline, "the recording took no samples"
+        time.sleep(0.02)
+    stopped = client.post("/api/recordings/stop")
+    assert stopped.status_code == 200, stopped.text
+    client.delete(f"/api/demos/{stopped.json()['id']}")
     line = gui_text.jack_panel_line({"x_mm": 0.0, "y_mm": 0.0, "yaw_deg": 0.0}, False, "no")
     assert line.startswith("jack: default pose") and "**refused**: no" in line
 
