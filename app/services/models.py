@@ -17,7 +17,8 @@ from app import limits
 from app.errors import Conflict, Unprocessable
 from app.schemas import LearnIn
 from app.services.core import Core
-from app.services.jobs import Job, worker_cell
+from app.services.jobs import Job
+from app.services.worker_tasks import posed
 from app.services.workers import run_task
 from learning import LearnConfig, LearnedModel, LearningError
 from sim.fixture import FixturePose
@@ -26,24 +27,13 @@ from sim.fixture import FixturePose
 LEARN_WAIT_S = 600.0
 
 
-def posed_worker_cell(pose: FixturePose | None = None) -> Any:
-    """This worker's own cell, reset, with its jack at ``pose`` (None: the default)."""
-    cell = worker_cell()
-    pose = pose or FixturePose()
-    if cell.fixture_pose != pose:
-        cell.set_fixture_pose(pose)  # resets too
-    else:
-        cell.reset()
-    return cell
-
-
 def dry_run_summary(model: Any, pose: FixturePose | None = None) -> dict[str, Any]:
     """The force-field dry run of ``model``'s reference with the jack at ``pose`` (None:
     the default pose; a task-parameterised model is moved there), in this worker's cell."""
     from sim.forcefield import ForceField
     from sim.generalise import reference_for_cell
 
-    cell = posed_worker_cell(pose)
+    cell = posed(pose)
     return ForceField(cell, reference_for_cell(model, cell)).dry_run().summary()
 
 
@@ -241,7 +231,7 @@ def force_field(st: Core, model_id: int) -> dict[str, Any]:
     from sim.forcefield import ForceField
     from sim.generalise import reference_for_cell
 
-    cell = posed_worker_cell(st.sim.cell.fixture_pose)
+    cell = posed(st.sim.cell.fixture_pose)
     _, model = load_model(st, model_id)
     ff = ForceField(cell, reference_for_cell(model, cell))
     points, vectors = ff.grid()
