@@ -143,8 +143,18 @@ def _text(page: Any, prefix: str) -> str:
 
 
 def _wait_text(page: Any, pattern: str, timeout: float = 60.0) -> str:
-    page.get_by_text(re.compile(pattern)).first.wait_for(timeout=timeout * 1e3)
-    return page.get_by_text(re.compile(pattern)).first.inner_text()
+    """The first text on the page that matches ``pattern``, read in the same poll that
+    finds it (a wait, then a second lookup, races a panel that redraws in between)."""
+    found = re.compile(pattern)
+    texts = page.get_by_text(found)
+    deadline = time.monotonic() + timeout
+    while True:
+        for text in texts.all_inner_texts():
+            if found.search(text):
+                return text
+        if time.monotonic() > deadline:
+            raise AssertionError(f"no text matching {pattern!r} on the page after {timeout} s")
+        time.sleep(0.1)
 
 
 def _vec(text: str) -> np.ndarray:
