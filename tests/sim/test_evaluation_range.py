@@ -53,12 +53,32 @@ def test_15mm_vibration_stops_within_a_period_before_the_latch(reference, freq):
     assert "vibration amplitude" in stop["reason"] and "along y" in stop["reason"]
 
 
-@pytest.mark.parametrize("freq", [0.25, 3.0])
+@pytest.mark.parametrize("freq", [0.25, 3.0, 5.0])
 def test_1mm_vibration_never_stops(reference, freq):
     res = _run(reference, Disturbance(kind="vibration", amplitude=0.001, frequency=freq))
     assert res.outcome == "success", res.record.events
     assert res.summary["classification"] == "vibration"
     assert res.record.amplitude.max() <= EvaluationConfig().amplitude_threshold
+
+
+_LATE_3HZ = (
+    "known miss: at 3 Hz the first swing of the plug inside the clearance reads about "
+    "1.05 mm for 1.2 mm, so the stop comes after 1.26 periods (scripts/stop_table.py)"
+)
+
+
+@pytest.mark.parametrize(
+    "freq", [0.25, pytest.param(3.0, marks=pytest.mark.xfail(strict=True, reason=_LATE_3HZ)), 5.0]
+)
+def test_12mm_vibration_stops_within_one_period(reference, freq):
+    """1.2 mm, the top of the resolution band: a stop within one period of the moment
+    the vibration reaches the plug, before the latch engages."""
+    res = _run(reference, Disturbance(kind="vibration", amplitude=0.0012, frequency=freq))
+    s: dict[str, Any] = dict(res.summary)
+    assert res.outcome == "stopped", res.record.events
+    reached = max(float(s["onset_s"]), float(s["engaged_s"]))
+    assert float(s["stop_s"]) - reached <= 1.0 / freq
+    assert not s["stop_too_late"] and not s["latch"]
 
 
 def test_3mm_step_shift_is_translation_and_does_not_stop(reference):
