@@ -31,7 +31,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from sklearn.mixture import GaussianMixture as _SkGMM  # pyright: ignore[reportMissingTypeStubs]
 from threadpoolctl import threadpool_limits  # pyright: ignore[reportMissingTypeStubs]
 
 from learning.errors import InvalidConfig, NotEnoughSamples
@@ -130,7 +129,11 @@ def fit_gmm(
     scale[scale <= 0] = 1.0
     z = (data - centre) / scale
     init = {} if init_labels is None else _init_from_labels(z, init_labels, components, reg_covar)
-    mixture: Any = _SkGMM  # untyped: its annotations do not cover the *_init arrays
+    # imported here: scikit-learn takes ~1 s to import, and the server, the CLI and the
+    # workers import learning/ without always fitting
+    from sklearn.mixture import GaussianMixture as SkMixture  # pyright: ignore[reportMissingTypeStubs]
+
+    mixture: Any = SkMixture  # untyped: its annotations do not cover the *_init arrays
     gm: Any = mixture(
         n_components=components,
         covariance_type="full",

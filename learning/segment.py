@@ -23,7 +23,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from sklearn.cluster import KMeans  # pyright: ignore[reportMissingTypeStubs]
 from threadpoolctl import threadpool_limits  # pyright: ignore[reportMissingTypeStubs]
 
 from learning._jit import njit
@@ -129,7 +128,9 @@ def segment_phases(
     # one thread: OpenMP/BLAS thread pools cost seconds of spinning on small
     # problems on shared 2-core machines (measured 4.5 s vs 0.07 s for 6k samples)
     with threadpool_limits(limits=1):
-        kmeans: Any = KMeans  # untyped: sklearn's annotations say n_init is a str
+        from sklearn.cluster import KMeans  # pyright: ignore[reportMissingTypeStubs]
+
+        kmeans: Any = KMeans  # untyped: sklearn's annotations say n_init is a str (slow import)
         km = kmeans(n_clusters=phases, n_init=3, random_state=seed)
         km.fit(pooled)
     raw: NDArray[np.int64] = np.asarray(km.labels_, dtype=np.int64)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import asyncio
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -120,7 +121,11 @@ def test_a_viser_client_receives_the_scene(inproc):
             return count
 
     frames_before = studio.scene.frames
-    assert asyncio.run(receive()) >= 10  # the scene's geometry, then pose updates
+    # in a thread of its own: a browser test before this one in the same worker leaves
+    # Playwright's event loop running in this thread
+    with ThreadPoolExecutor(1) as pool:
+        count = pool.submit(lambda: asyncio.run(receive())).result()
+    assert count >= 10  # the scene's geometry, then pose updates
     assert studio.scene.frames > frames_before
     push = client.get("/api/diagnostics").json()["sim"]["scene_push_ms"]
     assert push["count"] > 0

@@ -1,6 +1,7 @@
 """Browser end-to-end fixtures: a real ``lfd-studio serve --lite`` and Debian's Chromium.
 
-* ``studio``: one server process for the e2e session, on free ports, with a
+* ``studio``: one server process for this folder's tests (package scope: it stops, and
+  Chromium with it, once a worker has run its last browser test), on free ports, with a
   temporary store and the first-start sample session (six scripted
   demonstrations) switched on; ``studio.url``, ``studio.viser_url``,
   ``studio.http`` (an httpx client), ``studio.log()``.
@@ -10,6 +11,7 @@
 * ``new_page``: factory for a fresh context + page (each its own "browser user").
 * ``artifacts``: folder for screenshots (paths are printed so the run log lists them).
 * ``home``: the live cell at home with scale 1 before and after a test.
+* ``without_viewer(page, studio)``: the page's embedded 3-D view left empty.
 
 The tests here are skipped, not failed, only when Chromium itself is missing
 (the README's test command installs it).
@@ -90,7 +92,7 @@ class Studio(ServerProcess):
         raise AssertionError(f"timed out after {timeout:.0f} s; last value {value!r}"[:2000])
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="package")
 def studio(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Studio]:
     root = tmp_path_factory.mktemp("studio")
     s = Studio(root / "data", root / "server.log").start()
@@ -99,7 +101,7 @@ def studio(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Studio]:
     s.terminate()
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="package")
 def browser() -> Iterator[Any]:
     if not Path(CHROMIUM).exists():
         pytest.skip(f"{CHROMIUM} missing: run the README's test command, which installs it")
@@ -126,7 +128,7 @@ def new_page(browser: Any) -> Iterator[Callable[..., Any]]:
         ctx.close()
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="package")
 def artifacts(tmp_path_factory: pytest.TempPathFactory) -> Path:
     path = tmp_path_factory.mktemp("e2e-artifacts")
     print(f"\n[e2e] screenshots under {path}")
@@ -152,6 +154,13 @@ def home(studio: Studio) -> Iterator[dict[str, Any]]:
     studio.http.post("/api/teach/release")
     studio.http.put("/api/teach/scale", json={"scale": 1.0})
     studio.http.post("/api/teach/reset")
+
+
+def without_viewer(page: Any, studio: Studio) -> None:
+    """Refuse the page's requests to the viser server: the embedded 3-D view stays empty,
+    so that its software WebGL (most of a core, continuously) leaves the CPU to the studio
+    and to the tests beside this one. For tests that check the page, not the view."""
+    page.route(studio.viser_url.rstrip("/") + "/**", lambda route: route.abort())
 
 
 def shot(page: Any, folder: Path, name: str) -> Path:

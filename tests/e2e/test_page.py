@@ -18,17 +18,22 @@ from typing import Any
 
 from PIL import Image, ImageStat
 
-from tests.e2e.conftest import Studio, shot
+from tests.e2e.conftest import Studio, shot, without_viewer
 
 SAMPLE = [f"scripted seed {i}" for i in range(6)]
 VIBRATION = {"kind": "vibration", "amplitude_mm": 1.0, "frequency_hz": 1.0}
 
 
-def _open(new_page: Callable[..., Any], studio: Studio) -> tuple[Any, list[str]]:
-    """A fresh page on the studio, once its first loads are done; and its script errors."""
+def _open(
+    new_page: Callable[..., Any], studio: Studio, *, viewer: bool = False
+) -> tuple[Any, list[str]]:
+    """A fresh page on the studio, once its first loads are done; and its script errors.
+    The embedded 3-D view is loaded only with ``viewer`` (:func:`without_viewer`)."""
     page = new_page()
     errors: list[str] = []
     page.on("pageerror", lambda exc: errors.append(str(exc)))
+    if not viewer:
+        without_viewer(page, studio)
     page.goto(studio.url + "/", wait_until="domcontentloaded")
     page.wait_for_selector("body[data-ready='1']")
     return page, errors
@@ -130,7 +135,7 @@ def test_page_lists_the_sample_demonstrations(
 def test_embedded_viewer_renders_the_cell(
     studio: Studio, new_page: Callable[..., Any], artifacts: Path
 ) -> None:
-    page, errors = _open(new_page, studio)
+    page, errors = _open(new_page, studio, viewer=True)
     frame = page.locator("#viewer")
     src = frame.get_attribute("src")  # the viewer, its websocket on /embed (panel collapsed)
     assert src.startswith(studio.viser_url.rstrip("/")) and src.endswith("/embed"), src

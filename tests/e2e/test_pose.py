@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from app.viewer.camera import preset
-from tests.e2e.conftest import Studio, shot
+from tests.e2e.conftest import Studio, shot, without_viewer
 from tests.e2e.test_viewer import _open as _open_viewer
 from tests.e2e.test_viewer import _select, _wait_text
 
@@ -71,7 +71,7 @@ def _page_part(studio: Studio, new_page: Callable[..., Any], artifacts: Path) ->
     page.on("pageerror", lambda exc: errors.append(str(exc)))
     # the 3-D view is checked in its own tab below: here its software-WebGL rendering
     # would only take the CPU the studio's synthesis, learning and run need
-    page.route(studio.viser_url.rstrip("/") + "/**", lambda route: route.abort())
+    without_viewer(page, studio)
     page.goto(studio.url + "/", wait_until="domcontentloaded")
     page.wait_for_selector("body[data-ready='1']")
     assert page.locator("#fixture-pose").inner_text() == "jack: default pose"
