@@ -31,8 +31,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from sklearn.mixture import GaussianMixture as _SkGMM  # pyright: ignore[reportMissingTypeStubs]
-from threadpoolctl import threadpool_limits  # pyright: ignore[reportMissingTypeStubs]
 
 from learning.errors import InvalidConfig, NotEnoughSamples
 
@@ -130,6 +128,11 @@ def fit_gmm(
     scale[scale <= 0] = 1.0
     z = (data - centre) / scale
     init = {} if init_labels is None else _init_from_labels(z, init_labels, components, reg_covar)
+    # Imported here: scikit-learn takes about a second to import, and a process that
+    # only predicts from a learned model (a sweep's worker) never fits one.
+    from sklearn.mixture import GaussianMixture as _SkGMM  # pyright: ignore[reportMissingTypeStubs]
+    from threadpoolctl import threadpool_limits  # pyright: ignore[reportMissingTypeStubs]
+
     mixture: Any = _SkGMM  # untyped: its annotations do not cover the *_init arrays
     gm: Any = mixture(
         n_components=components,

@@ -23,7 +23,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from sklearn.cluster import KMeans  # pyright: ignore[reportMissingTypeStubs]
 from threadpoolctl import threadpool_limits  # pyright: ignore[reportMissingTypeStubs]
 
 from learning._jit import njit
@@ -126,6 +125,8 @@ def segment_phases(
         tau = (t - t[0]) / (t[-1] - t[0])
         feats.append(np.column_stack([time_weight * (tau - 0.5) / _TAU_STD, z]))
     pooled = np.vstack(feats)
+    from sklearn.cluster import KMeans  # pyright: ignore[reportMissingTypeStubs]
+
     # one thread: OpenMP/BLAS thread pools cost seconds of spinning on small
     # problems on shared 2-core machines (measured 4.5 s vs 0.07 s for 6k samples)
     with threadpool_limits(limits=1):

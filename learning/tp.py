@@ -33,7 +33,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from sklearn.cluster import KMeans  # pyright: ignore[reportMissingTypeStubs]
 from threadpoolctl import threadpool_limits  # pyright: ignore[reportMissingTypeStubs]
 
 from learning.errors import InvalidConfig, NotEnoughSamples
@@ -167,6 +166,8 @@ def _initial_resp(z: FloatArray, k: int, labels: ArrayLike | None, seed: int) ->
     n = z.shape[1]
     if labels is None:
         stacked = np.concatenate(list(z), axis=1)
+        from sklearn.cluster import KMeans  # pyright: ignore[reportMissingTypeStubs]
+
         kmeans: Any = KMeans  # untyped: its stubs mistype n_init
         lab = np.asarray(kmeans(n_clusters=k, n_init=1, random_state=seed).fit(stacked).labels_)
     else:

@@ -32,6 +32,7 @@ from sim.disturbance import Disturbance
 from sim.errors import InvalidParameter
 from sim.evaluation import EvaluationConfig
 from sim.execution import ExecutionConfig, Executor
+from sim.fixture import FixturePose
 from sim.reference import Reference
 from sim.sweep_axes import AXES, Axis, CaseSetup, Value, allowed_axes
 
@@ -131,13 +132,22 @@ class Case:
             start_s=float(d["start_s"]),
         )
 
-    def setup(self) -> tuple[Disturbance, ExecutionConfig, list[Callable[[Cell], None]]]:
-        """The disturbance, execution config and cell hooks of this case."""
+    def _filled(self) -> CaseSetup:
         s = CaseSetup()
         for name, axis in AXES.items():
             value = self.params.get(name, axis.default)
             if value is not None:
                 axis.apply(s, value)
+        return s
+
+    def fixture_pose(self) -> FixturePose:
+        """Where this case puts the jack (the default pose unless a jack axis says)."""
+        return FixturePose(**self._filled().fixture)
+
+    def setup(self) -> tuple[Disturbance, ExecutionConfig, list[Callable[[Cell], None]]]:
+        """The disturbance, execution config and cell hooks of this case (its jack pose:
+        :meth:`fixture_pose`)."""
+        s = self._filled()
         d = s.disturbance
         if d.get("kind") == "vibration":
             for key, default in _VIBRATION_DEFAULTS.items():
@@ -322,12 +332,19 @@ def _trimmed(reference: Reference, start_s: float) -> Reference:
 
 def run_case(
     cell: Cell,
-    reference: Reference,
+    reference: Reference | Callable[[Cell], Reference],
     case: Case,
     *,
     should_stop: Callable[[], bool] | None = None,
 ) -> dict[str, Any]:
     """Execute ``reference`` once under ``case``'s setup in ``cell``, headless; the row.
+
+    The jack goes to the case's pose first (:meth:`Case.fixture_pose`; the cell keeps
+    it afterwards). ``reference`` is either fixed in the base frame (it stays where it
+    was taught, wherever the jack is) or a function of the cell at that pose, e.g.
+    ``lambda c: reference_for_cell(model, c)`` (a task-parameterised model moves with
+    the jack). A cell's history does not change a row: placing the jack and the
+    executor's start reset it.
 
     Row fields: ``index``, ``params``, ``outcome`` ("success", "stopped", "failed"),
     ``classification`` (most severe after engagement), ``stop_s`` [s] (None without a
@@ -339,9 +356,13 @@ def run_case(
         CaseCancelled: ``should_stop()`` became true (checked every 10 ms of sim time).
     """
     disturbance, config, prepare = case.setup()
+    pose = case.fixture_pose()
+    if cell.fixture_pose != pose:
+        cell.set_fixture_pose(pose)
     for hook in prepare:
         hook(cell)
-    session = Executor(cell, _trimmed(reference, case.start_s), config).start(disturbance)
+    ref = reference if isinstance(reference, Reference) else reference(cell)
+    session = Executor(cell, _trimmed(ref, case.start_s), config).start(disturbance)
     while not session.tick():
         if should_stop is not None and should_stop():
             raise CaseCancelled(f"case {case.index} cancelled")

@@ -5,20 +5,17 @@ the values it allows, and an ``apply`` that writes its value into a
 :class:`CaseSetup` (the disturbance, the execution config, hooks on the cell).
 :data:`AXES` is the registry: a new axis is one more entry.
 
-The jack pose (once the fixture can move, ``Cell.set_fixture_pose(...)``) plugs in
-as two entries whose ``apply`` appends a hook, e.g.::
-
-    def _jack_y(setup, value):
-        setup.prepare.append(lambda cell: cell.set_fixture_pose(y=value * 1e-3))
-
-    AXES["jack_y_mm"] = Axis(name="jack_y_mm", unit="mm", low=-20.0, high=20.0,
-                             default=0.0, apply=_jack_y, description="jack offset along Y")
-
-(:func:`sim.sweep.run_case` runs the hooks after the cell's reset, before the run).
+The jack pose axes (``jack_x_mm``, ``jack_y_mm``, ``jack_yaw_deg``: offsets from
+the default pose, within the fixture's allowed range of :mod:`sim.fixture`) write
+:attr:`CaseSetup.fixture`; :func:`sim.sweep.run_case` places the jack there before
+the reference is taken, so a task-parameterised model moves with the jack and a
+plain one stays where it was taught. Other cell changes go in
+:attr:`CaseSetup.prepare` (hooks run after the cell's reset, before the run).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -27,6 +24,7 @@ import numpy as np
 
 from sim.cell import Cell
 from sim.errors import InvalidParameter
+from sim.fixture import XY_RANGE, YAW_RANGE
 
 Value = float | int | str
 
@@ -43,10 +41,13 @@ class CaseSetup:
         evaluation: keyword arguments that replace fields of the
             :class:`~sim.evaluation.EvaluationConfig`.
         use_admittance: False runs impedance only.
+        fixture: keyword arguments of :class:`~sim.fixture.FixturePose` (``x``, ``y``
+            [m], ``yaw`` [rad]: offsets from the default pose); missing keys are 0.
         prepare: hooks on the cell, run after its reset and before the run.
     """
 
     disturbance: dict[str, Any] = field(default_factory=dict)
+    fixture: dict[str, float] = field(default_factory=dict)
     admittance: dict[str, Any] = field(default_factory=dict)
     evaluation: dict[str, Any] = field(default_factory=dict)
     use_admittance: bool = True
@@ -140,6 +141,13 @@ def _force_limit(setup: CaseSetup, value: Any) -> None:
     setup.evaluation["force_limit"] = float(value)
 
 
+def _jack(key: str, scale: float) -> Callable[[CaseSetup, Any], None]:
+    def apply(setup: CaseSetup, value: Any) -> None:
+        setup.fixture[key] = float(value) * scale
+
+    return apply
+
+
 def _seed(setup: CaseSetup, value: Any) -> None:
     del setup, value  # applied by sim.sweep (the onset delay needs the design's seed)
 
@@ -222,6 +230,32 @@ AXES: dict[str, Axis] = {
             high=200.0,
             apply=_force_limit,
             description="the safety stop's force limit (default 25 N)",
+        ),
+        Axis(
+            name="jack_x_mm",
+            unit="mm",
+            low=-round(XY_RANGE * 1e3, 9),
+            high=round(XY_RANGE * 1e3, 9),
+            apply=_jack("x", 1e-3),
+            description="jack offset along base X from its default pose (a task-parameterised "
+            "model moves with the jack; a plain one stays where it was taught)",
+        ),
+        Axis(
+            name="jack_y_mm",
+            unit="mm",
+            low=-round(XY_RANGE * 1e3, 9),
+            high=round(XY_RANGE * 1e3, 9),
+            apply=_jack("y", 1e-3),
+            description="jack offset along base Y from its default pose",
+        ),
+        Axis(
+            name="jack_yaw_deg",
+            unit="deg",
+            low=-round(math.degrees(YAW_RANGE), 9),
+            high=round(math.degrees(YAW_RANGE), 9),
+            apply=_jack("yaw", math.pi / 180.0),
+            description="jack yaw about base +z through its mouth, from its default pose "
+            "(vibration and shift act along the turned slide)",
         ),
         Axis(
             name="seed",

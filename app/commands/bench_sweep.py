@@ -51,7 +51,7 @@ def _design(cases: int, start_s: float) -> dict[str, Any]:
     }
 
 
-def _backends(model: dict[str, Any], design: Any, workers: int) -> dict[str, Any]:
+def _backends(model: Any, design: Any, workers: int) -> dict[str, Any]:
     from app.services import sweep_ray
     from app.services.sweep_backends import run_cases
     from app.services.sweep_run import CaseDone, SweepRun
@@ -120,13 +120,13 @@ def _ratio(got: dict[str, Any]) -> float:
 
 
 def measure(cases: int = 200, start_s: float = 0.0, live: bool = True) -> dict[str, Any]:
-    from app.services.worker_tasks import model_arrays
+    from app.services.worker_tasks import sweep_model
     from app.services.workers import default_workers
     from learning import learn
     from sim.demonstrator import synthesize_many
     from sim.sweep import SweepDesign
 
-    model = model_arrays(learn(synthesize_many(6, seed=0)))
+    model = sweep_model(learn(synthesize_many(6, seed=0)))
     design = SweepDesign.from_dict(_design(cases, start_s))
     workers = default_workers()
     got = _backends(model, design, workers)

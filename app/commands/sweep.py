@@ -120,9 +120,10 @@ def main(args: argparse.Namespace) -> int:
     from app.services import sweep_report
     from app.services.sweep_backends import run_cases
     from app.services.sweep_run import CaseDone, SweepRun
-    from app.services.worker_tasks import model_arrays
-    from sim import Cell, Reference, UnsafeReference
+    from app.services.worker_tasks import sweep_model
+    from sim import Cell, UnsafeReference
     from sim.forcefield import ForceField
+    from sim.generalise import reference_for_cell
     from sim.sweep import SweepDesign
 
     design = SweepDesign.from_dict(design_from_args(args))
@@ -132,7 +133,8 @@ def main(args: argparse.Namespace) -> int:
         require()
     model = load_model(args.model)
     cell = Cell()
-    dry = ForceField(cell, Reference.from_model(model, cell.config.timestep)).dry_run()
+    # The dry run at the default jack pose (a case at another pose is what the sweep maps).
+    dry = ForceField(cell, reference_for_cell(model, cell)).dry_run()
     if not dry.safe and not args.force_unsafe:
         raise UnsafeReference(
             "the dry run refused the reference: "
@@ -150,7 +152,7 @@ def main(args: argparse.Namespace) -> int:
     rows = run_cases(
         args.backend,
         SweepRun(
-            model=model_arrays(model),
+            model=sweep_model(model),
             cases=design.cases(),
             on_row=on_row,
             workers=args.workers,

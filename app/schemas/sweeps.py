@@ -7,12 +7,15 @@ from typing import Any, Literal
 from pydantic import Field
 
 from app.schemas.base import Body, Finite, Out, SessionName
+from sim.sweep_axes import AXES
 
 # -- sweeps (robustness maps over a stored model) -----------------------------------------
 
 SweepBackend = Literal["serial", "process", "ray"]
 #: The design fields of a sweep body, as :meth:`sim.sweep.SweepDesign.from_dict` reads them.
 SWEEP_DESIGN_FIELDS = ("grid", "random", "samples", "fixed", "seed", "start_s")
+#: Every axis of the registry with its allowed values (the schema lists them).
+_AXES_TEXT = ", ".join(f"{a.name} {a.allowed()}" for a in AXES.values())
 
 
 class SweepIn(Body):
@@ -23,8 +26,7 @@ class SweepIn(Body):
     grid: dict[str, Any] | None = Field(
         None,
         description="grid design: axis -> list of values, or {min, max, num}; every "
-        "combination is a case (axes: amplitude_mm, frequency_hz, shift_mm, controller, "
-        "k_adm_n_per_m, rc, rc_vibration, rc_translation, force_limit_n, seed)",
+        f"combination is a case (axes: {_AXES_TEXT})",
     )
     random: dict[str, Any] | None = Field(
         None, description="random design: axis -> {min, max} or a list of choices"

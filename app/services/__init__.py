@@ -10,9 +10,30 @@ front door (:mod:`app.api`, :mod:`app.viewer`, :mod:`app.commands`).
 * :mod:`~app.services.demos`, :mod:`~app.services.models`,
   :mod:`~app.services.experiments`, :mod:`~app.services.sample`,
   :mod:`~app.services.system`: operations on the store and the cell.
+
+Importing the package imports none of them: a worker process imports
+:mod:`~app.services.worker_main` and :mod:`~app.services.worker_tasks` alone (the
+studio's web stack and the learning pipeline would double its start-up).
 """
 
-from app.services.core import Core, SampleStatus
-from app.services.studio import Studio
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from app.services.core import Core, SampleStatus
+    from app.services.studio import Studio
 
 __all__ = ["Core", "SampleStatus", "Studio"]
+_LAZY = {
+    "Core": "app.services.core",
+    "SampleStatus": "app.services.core",
+    "Studio": "app.services.studio",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'app.services' has no attribute {name!r}")

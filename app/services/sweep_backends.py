@@ -19,7 +19,7 @@ from concurrent.futures import FIRST_COMPLETED, CancelledError
 from concurrent.futures import wait as wait_futures
 from typing import Any
 
-from app.services.sweep_run import ATTEMPTS, SWEEP_PRIORITY, CaseDone, SweepRun, model_key
+from app.services.sweep_run import ATTEMPTS, SWEEP_PRIORITY, CaseDone, SweepRun
 from app.services.workers import WorkerDied, WorkerPool
 from sim.errors import InvalidParameter
 from sim.sweep import Case, CaseCancelled, error_row
@@ -54,7 +54,7 @@ def _serial(run: SweepRun) -> list[dict[str, Any]]:
     from sim.sweep import run_case
 
     cell = worker_tasks.cell()
-    ref = worker_tasks.reference(model_key(run.model), run.model)
+    ref = worker_tasks.reference_at(run.model)
     rows: list[dict[str, Any]] = []
     for case in run.cases:
         if run.stopped():
@@ -73,15 +73,18 @@ def _serial(run: SweepRun) -> list[dict[str, Any]]:
 def _process(run: SweepRun) -> list[dict[str, Any]]:
     own = run.pool is None
     pool = run.pool or WorkerPool(run.workers, warm="app.services.worker_tasks:warm")
-    key = model_key(run.model)
     rows: list[dict[str, Any]] = []
     pending: dict[Any, tuple[Case, int, Any]] = {}
 
+    shared = {"model": (run.model.key, run.model)}  # crosses to each worker once
+
     def submit(case: Case, attempt: int) -> None:
-        payload = {"key": key, "model": run.model, "case": case.as_dict()}
+        payload = {"case": case.as_dict()}
         # A retry goes ahead of the queued cases, so that a case's attempts run together.
         priority = SWEEP_PRIORITY if attempt == 1 else SWEEP_PRIORITY - 1
-        handle = pool.submit("app.services.worker_tasks:sweep_case", payload, priority=priority)
+        handle = pool.submit(
+            "app.services.worker_tasks:sweep_case", payload, priority=priority, shared=shared
+        )
         pending[handle.future] = (case, attempt, handle)
 
     try:

@@ -1,8 +1,9 @@
 """The ``ray`` sweep backend: cases as tasks on Ray actors, one actor per CPU.
 
 Each actor builds its cell once (like a pool worker) and runs
-:func:`app.services.worker_tasks.sweep_case`; the model's arrays go to the
-object store once (``ray.put``) and each actor resamples the reference once.
+:func:`app.services.worker_tasks.sweep_case`; the model goes to the object
+store once (``ray.put``) and each actor rebuilds it once and keeps its
+reference per jack pose.
 With an address (``ray_address``, else ``$LFD_STUDIO_RAY_ADDRESS``; ``auto``
 as Ray defines it) the sweep joins that cluster, whose nodes must have
 lfd-studio installed (``pip install 'lfd-studio[ray]'``); without one a local
@@ -18,7 +19,7 @@ import os
 from collections import deque
 from typing import Any
 
-from app.services.sweep_run import ATTEMPTS, CaseDone, SweepRun, model_key
+from app.services.sweep_run import ATTEMPTS, CaseDone, SweepRun
 from app.services.workers import TaskContext, default_workers
 from sim.errors import InvalidParameter
 from sim.sweep import Case, error_row
@@ -48,13 +49,16 @@ class _SweepActor:
 
     def __init__(self) -> None:
         from app.services import worker_tasks
+        from app.services.worker_main import single_threaded_blas
 
+        single_threaded_blas()  # one CPU per actor, as for a pool's worker
         worker_tasks.warm()
+        single_threaded_blas()
 
-    def run(self, key: str, model: dict[str, Any], case: dict[str, Any]) -> Any:
+    def run(self, model: Any, case: dict[str, Any]) -> Any:
         from app.services import worker_tasks
 
-        payload = {"key": key, "model": model, "case": case}
+        payload = {"model": model, "case": case}
         return worker_tasks.sweep_case(payload, TaskContext(None, None))
 
     def pid(self) -> int:
@@ -89,7 +93,7 @@ def run_ray(run: SweepRun) -> list[dict[str, Any]]:
     try:
         n = run.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
         n = min(n, max(1, len(run.cases)))
-        key, model_ref = model_key(run.model), ray.put(run.model)
+        model_ref = ray.put(run.model)
         actors = [actor_cls.remote() for _ in range(n)]
         idle, queue = list(actors), deque((case, 1) for case in run.cases)
         inflight: dict[Any, tuple[Any, Case, int]] = {}
@@ -99,7 +103,7 @@ def run_ray(run: SweepRun) -> list[dict[str, Any]]:
             while idle and queue:
                 actor = idle.pop()
                 case, attempt = queue.popleft()
-                ref = actor.run.remote(key, model_ref, case.as_dict())
+                ref = actor.run.remote(model_ref, case.as_dict())
                 inflight[ref] = (actor, case, attempt)
             ready, _ = ray.wait(list(inflight), num_returns=1, timeout=0.1)
             for ref in ready:
@@ -114,7 +118,8 @@ def run_ray(run: SweepRun) -> list[dict[str, Any]]:
                         queue.appendleft((case, attempt + 1))
                         continue
                     reason = f"the worker died {attempt} times running this case ({exc})"
-                    run.emit(CaseDone(row=error_row(case, reason), compute_s=0.0), rows)
+                    row = error_row(case, reason)
+                    run.emit(CaseDone(row=row, compute_s=0.0, attempts=attempt), rows)
                     continue
                 except RayTaskError as exc:
                     idle.append(actor)

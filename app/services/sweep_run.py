@@ -2,17 +2,15 @@
 
 from __future__ import annotations
 
-import hashlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
+from app.services.worker_tasks import SweepModel
 from app.services.workers import WorkerPool
 from sim.sweep import Case
 
-__all__ = ["ATTEMPTS", "SWEEP_PRIORITY", "CaseDone", "SweepRun", "model_key"]
+__all__ = ["ATTEMPTS", "SWEEP_PRIORITY", "CaseDone", "SweepRun"]
 
 #: Times a case is tried when its worker dies.
 ATTEMPTS = 2
@@ -32,10 +30,11 @@ class CaseDone:
 
 @dataclass(kw_only=True)
 class SweepRun:
-    """What a backend needs: the model's arrays, the cases, the listeners.
+    """What a backend needs: the model, the cases, the listeners.
 
     Attributes:
-        model: t, position, position_cov, force, force_cov arrays of the model.
+        model: the learned model as the workers get it
+            (:func:`app.services.worker_tasks.sweep_model`).
         cases: the cases to run (any subset of a design).
         on_row: called for each finished case (in the calling thread).
         should_stop: polled; True drops what has not finished.
@@ -44,7 +43,7 @@ class SweepRun:
         ray_address: a cluster to join (ray); None starts a local one.
     """
 
-    model: dict[str, np.ndarray]
+    model: SweepModel
     cases: Sequence[Case]
     on_row: OnRow | None = None
     should_stop: Callable[[], bool] | None = None
@@ -59,12 +58,3 @@ class SweepRun:
         rows.append(done.row)
         if self.on_row is not None:
             self.on_row(done)
-
-
-def model_key(model: dict[str, np.ndarray]) -> str:
-    """A short digest of the model's arrays (workers cache its reference by it)."""
-    h = hashlib.sha1(usedforsecurity=False)
-    for name in sorted(model):
-        arr = np.ascontiguousarray(model[name])
-        h.update(name.encode() + str(arr.shape).encode() + arr.tobytes())
-    return h.hexdigest()[:16]

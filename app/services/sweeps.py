@@ -22,7 +22,7 @@ from app.services.models import load_model
 from app.services.sweep_backends import run_cases
 from app.services.sweep_report import axes_of, to_csv
 from app.services.sweep_run import CaseDone, SweepRun
-from app.services.worker_tasks import model_arrays
+from app.services.worker_tasks import SweepModel, sweep_model
 from app.store import InvalidRecord
 from sim.sweep import SweepDesign
 
@@ -85,7 +85,7 @@ def start_sweep(st: Core, body: SweepIn) -> dict[str, Any]:
             backend=body.backend,
             cases=len(design),
         )
-        _submit(st, sweep_id, design, model_arrays(model), body.backend, body.ray_address)
+        _submit(st, sweep_id, design, sweep_model(model), body.backend, body.ray_address)
     return get_sweep(st, sweep_id, rows=False)
 
 
@@ -93,7 +93,7 @@ def _submit(
     st: Core,
     sweep_id: int,
     design: SweepDesign,
-    model: dict[str, Any],
+    model: SweepModel,
     backend: str,
     ray_address: str | None,
 ) -> None:
@@ -109,7 +109,7 @@ def _execute(
     job: Job,
     sweep_id: int,
     design: SweepDesign,
-    model: dict[str, Any],
+    model: SweepModel,
     backend: str,
     ray_address: str | None,
 ) -> dict[str, Any]:
@@ -182,5 +182,5 @@ def resume_sweep(st: Core, sweep_id: int) -> dict[str, Any]:
         st.jobs.check_room("sweep")
         st.store.sweeps.reopen(sweep_id)
         ray_address = info["design"].get("ray_address")
-        _submit(st, sweep_id, design, model_arrays(model), info["backend"], ray_address)
+        _submit(st, sweep_id, design, sweep_model(model), info["backend"], ray_address)
     return get_sweep(st, sweep_id, rows=False)

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from multiprocessing.connection import Connection
 from typing import Any
 
-__all__ = ["TaskContext", "call", "worker_main"]
+__all__ = ["TaskContext", "call", "single_threaded_blas", "worker_main"]
 
 
 class TaskContext:
@@ -39,6 +39,17 @@ def call(fn_path: str, payload: Any, ctx: TaskContext) -> Any:
     return getattr(importlib.import_module(module), name)(payload, ctx)
 
 
+def single_threaded_blas() -> None:
+    """One BLAS / OpenMP thread in this process (a pool runs one worker per core: two
+    workers whose BLAS pools spin on each other's core ran each case 1.9 times slower on
+    a 2-core machine). Python threads (the learning's DTW pool) are not affected."""
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")  # for libraries loaded after this
+    from threadpoolctl import threadpool_limits  # pyright: ignore[reportMissingTypeStubs]
+
+    threadpool_limits(limits=1)  # for those already loaded
+
+
 def _watch_parent(parent_pid: int) -> None:
     while True:
         time.sleep(0.5)
@@ -59,18 +70,29 @@ def worker_main(conn: Connection, abort: Any, parent_pid: int, nice: int, warm: 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     if nice:
         os.nice(nice)
+    single_threaded_blas()
     threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True).start()
     if warm is not None:
         call(warm, None, TaskContext(None, None))
+    single_threaded_blas()  # again: the libraries the warm-up loaded
     conn.send(("ready", os.getpid()))
+    held: dict[str, Any] = {}  # shared payload values, by key (the pool says which)
     while True:
         try:
             msg = conn.recv()
         except (EOFError, OSError):
             return
+        if msg[0] == "keep":
+            held[msg[1]] = msg[2]
+            continue
+        if msg[0] == "forget":
+            held.pop(msg[1], None)
+            continue
         if msg[0] != "task":
             return
-        _, task_id, fn, payload = msg
+        _, task_id, fn, payload, refs = msg
+        if refs:
+            payload = {**payload, **{name: held[key] for name, key in refs.items()}}
 
         def send(data: Any, task_id: int = task_id) -> None:
             conn.send(("progress", task_id, data))

@@ -15,20 +15,32 @@ from __future__ import annotations
 import threading
 import time
 from collections import OrderedDict
-from types import SimpleNamespace
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 from app.services.worker_main import TaskContext
 
-__all__ = ["headless_run", "learn", "sweep_case", "vibration", "warm"]
+__all__ = [
+    "SweepModel",
+    "headless_run",
+    "learn",
+    "reference_at",
+    "sweep_case",
+    "sweep_model",
+    "vibration",
+    "warm",
+]
 
-#: Resampled references a worker keeps, by key.
-_KEEP_REFERENCES = 4
+#: Resampled references a worker keeps (by model and jack pose), and learned models.
+_KEEP_REFERENCES = 8
+_KEEP_MODELS = 4
 #: A headless run reports progress and new events at most this often [s].
 _PROGRESS_PERIOD_S = 0.25
 
 _local = threading.local()
-_refs: OrderedDict[str, Any] = OrderedDict()
+_refs: OrderedDict[tuple[str, Any], Any] = OrderedDict()
+_models: OrderedDict[str, Any] = OrderedDict()
 _refs_lock = threading.Lock()
 
 
@@ -48,36 +60,89 @@ def warm(_payload: Any = None, _ctx: TaskContext | None = None) -> None:
     cell()
 
 
-def reference(key: str | None, arrays: dict[str, Any]) -> Any:
-    """The reference of model ``arrays`` (t, position, position_cov, force, force_cov)
-    at the cell's control period, resampled once per ``key``."""
-    from sim.reference import Reference
+@dataclass(frozen=True, kw_only=True)
+class SweepModel:
+    """A learned model as a sweep ships it to its workers (plain values; build it with
+    :func:`sweep_model`).
 
+    Attributes:
+        key: a digest of the arrays and metadata (workers keep the model by it).
+        arrays: :meth:`LearnedModel.to_arrays`; metadata: :meth:`LearnedModel.metadata`.
+    """
+
+    key: str
+    arrays: dict[str, Any]
+    metadata: dict[str, Any]
+
+
+def sweep_model(model: Any) -> SweepModel:
+    """The :class:`SweepModel` of a :class:`~learning.LearnedModel`."""
+    import hashlib
+    import json
+
+    import numpy as np
+
+    arrays, metadata = model.to_arrays(), model.metadata()
+    h = hashlib.sha1(usedforsecurity=False)
+    h.update(json.dumps(metadata, sort_keys=True, default=str).encode())
+    for name in sorted(arrays):
+        arr = np.ascontiguousarray(arrays[name])
+        h.update(name.encode() + str(arr.shape).encode() + arr.dtype.str.encode() + arr.tobytes())
+    return SweepModel(key=h.hexdigest()[:16], arrays=arrays, metadata=metadata)
+
+
+def _learned(model: SweepModel) -> Any:
+    """The learned model of ``model``, rebuilt once per key."""
+    from learning import LearnedModel
+
+    key = model.key
     with _refs_lock:
-        if key is not None and key in _refs:
-            _refs.move_to_end(key)
-            return _refs[key]
-    ref = Reference.from_model(SimpleNamespace(**arrays), cell().config.timestep)
-    if key is not None:
+        if key in _models:
+            _models.move_to_end(key)
+            return _models[key]
+    learned = LearnedModel.from_arrays(model.arrays, model.metadata)
+    with _refs_lock:
+        _models[key] = learned
+        while len(_models) > _KEEP_MODELS:
+            _models.popitem(last=False)
+    return learned
+
+
+def reference_at(model: SweepModel) -> Callable[[Any], Any]:
+    """``at(cell) -> Reference``: ``model`` at the cell's jack pose
+    (:func:`sim.generalise.reference_for_cell`: a task-parameterised model moves with
+    the jack, a plain one stays as taught), computed once per model and pose and kept."""
+    from sim.generalise import reference_for_cell
+
+    key, learned = model.key, _learned(model)
+
+    def at(c: Any) -> Any:
+        pose = c.fixture_pose
+        # A plain model's reference does not depend on the jack: one for every pose.
+        ref_key = (key, (pose.x, pose.y, pose.yaw) if learned.frame_names else None)
         with _refs_lock:
-            _refs[key] = ref
+            if ref_key in _refs:
+                _refs.move_to_end(ref_key)
+                return _refs[ref_key]
+        ref = reference_for_cell(learned, c)
+        with _refs_lock:
+            _refs[ref_key] = ref
             while len(_refs) > _KEEP_REFERENCES:
                 _refs.popitem(last=False)
-    return ref
+        return ref
+
+    return at
 
 
 def sweep_case(payload: dict[str, Any], ctx: TaskContext) -> tuple[dict[str, Any], float]:
-    """One sweep case: ``{"key", "model": arrays, "case": Case.as_dict()}`` -> (row,
-    seconds it computed)."""
-    from sim.fixture import FixturePose
+    """One sweep case: ``{"model": SweepModel, "case": Case.as_dict()}`` -> (row,
+    seconds it computed). The jack goes where the case says (:func:`sim.sweep.run_case`).
+    A pool sends the model to each worker once (a shared payload field)."""
     from sim.sweep import Case, run_case
 
-    ref = reference(payload["key"], payload["model"])
-    c = cell()
-    if not c.fixture_pose.is_default:  # a headless run before it may have moved the jack
-        c.set_fixture_pose(FixturePose())
+    at = reference_at(payload["model"])
     t0 = time.perf_counter()
-    row = run_case(c, ref, Case.from_dict(payload["case"]), should_stop=ctx.stopped)
+    row = run_case(cell(), at, Case.from_dict(payload["case"]), should_stop=ctx.stopped)
     return row, time.perf_counter() - t0
 
 
@@ -172,14 +237,3 @@ def vibration(payload: dict[str, Any], ctx: TaskContext) -> dict[str, Any]:
         "spread": result["spread"],
         "traces": traces,
     }
-
-
-def model_arrays(model: Any) -> dict[str, Any]:
-    """The five arrays a reference needs, from a learned model (or anything with them)."""
-    out = {k: getattr(model, k) for k in ("t", "position", "position_cov", "force")}
-    out["force_cov"] = getattr(model, "force_cov", None)
-    if out["force_cov"] is None:
-        import numpy as np
-
-        out["force_cov"] = np.zeros((out["t"].shape[0], 3, 3))
-    return out

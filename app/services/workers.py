@@ -24,6 +24,7 @@ import multiprocessing as mp
 import os
 import threading
 import time
+from collections import OrderedDict
 from collections.abc import Callable
 from concurrent.futures import Future
 from concurrent.futures import TimeoutError as FutureTimeout
@@ -47,6 +48,8 @@ __all__ = [
 
 #: Consecutive workers dying before "ready" after which queued tasks fail instead.
 _MAX_START_FAILURES = 3
+#: Shared payload values (:meth:`WorkerPool.submit`) a worker keeps.
+KEEP_SHARED = 4
 
 
 def default_workers() -> int:
@@ -74,6 +77,7 @@ class TaskHandle:
     payload: Any
     priority: int
     on_progress: Callable[[Any], None] | None
+    shared: dict[str, tuple[str, Any]] = field(default_factory=dict)
     future: Future[Any] = field(default_factory=Future)
     pool: WorkerPool | None = None
     worker: _Worker | None = None
@@ -92,6 +96,8 @@ class _Worker:
     abort: Any
     ready: bool = False
     task: TaskHandle | None = None
+    #: Keys of the shared values this worker holds, least recently used first.
+    held: OrderedDict[str, None] = field(default_factory=OrderedDict)
 
 
 class WorkerPool:
@@ -127,9 +133,20 @@ class WorkerPool:
         *,
         priority: int = 0,
         on_progress: Callable[[Any], None] | None = None,
+        shared: dict[str, tuple[str, Any]] | None = None,
     ) -> TaskHandle:
-        """Queue ``fn(payload, ctx)``; ``on_progress`` is called in the pool's thread."""
-        handle = TaskHandle(next(self._ids), fn, payload, priority, on_progress, pool=self)
+        """Queue ``fn(payload, ctx)``; ``on_progress`` is called in the pool's thread.
+
+        ``shared``: payload fields (``payload`` is then a dict) whose values many tasks
+        share, as ``{field: (key, value)}``: a worker gets each value once (the first
+        task it runs with ``key``) and keeps the last few, so a sweep's model crosses
+        the pipe once per worker instead of once per case.
+        """
+        if shared and not isinstance(payload, dict):
+            raise TypeError("shared payload fields need a dict payload")
+        handle = TaskHandle(
+            next(self._ids), fn, payload, priority, on_progress, dict(shared or {}), pool=self
+        )
         with self._lock:
             if self._closed:
                 raise PoolClosed("the worker pool is closed; no new work")
@@ -237,7 +254,12 @@ class WorkerPool:
             return
         free = sum(1 for w in self._workers if w.task is None)
         while len(self._queue) > free and len(self._workers) < self.size:
-            self._workers.append(self._spawn())
+            try:
+                self._workers.append(self._spawn())
+            except Exception:  # noqa: BLE001 - a pool thread that died would hang its callers
+                log.exception("starting a worker process failed")
+                self._start_failures += 1
+                return
             free += 1
 
     def _spawn(self) -> _Worker:
@@ -264,9 +286,26 @@ class WorkerPool:
                     continue
                 w.task, handle.worker = handle, w
                 try:
-                    w.conn.send(("task", handle.id, handle.fn, handle.payload))
+                    refs = self._send_shared(w, handle.shared)
+                    w.conn.send(("task", handle.id, handle.fn, handle.payload, refs))
                 except (OSError, ValueError) as exc:  # the worker just died: its sentinel says so
                     log.warning("sending a task to worker %s failed: %s", w.proc.pid, exc)
+
+    @staticmethod
+    def _send_shared(w: _Worker, shared: dict[str, tuple[str, Any]]) -> dict[str, str]:
+        """(Under the lock.) Send ``w`` the shared values it lacks (and tell it which to
+        forget beyond :data:`KEEP_SHARED`); the task's ``{field: key}``."""
+        refs = {}
+        for name, (key, value) in shared.items():
+            if key in w.held:
+                w.held.move_to_end(key)
+            else:
+                w.conn.send(("keep", key, value))
+                w.held[key] = None
+                while len(w.held) > KEEP_SHARED:
+                    w.conn.send(("forget", w.held.popitem(last=False)[0]))
+            refs[name] = key
+        return refs
 
     def _receive(self, w: _Worker) -> None:
         try:
@@ -323,6 +362,7 @@ def run_task(
     on_progress: Callable[[Any], None] | None = None,
     stop: threading.Event | None = None,
     priority: int = 0,
+    shared: dict[str, tuple[str, Any]] | None = None,
 ) -> Any:
     """Run ``fn(payload, ctx)`` in ``pool`` and wait for its result (in this thread when
     ``pool`` is None); setting ``stop`` asks the task to stop (``ctx.stopped()``).
@@ -332,8 +372,10 @@ def run_task(
             stopped before it started; whatever the task raised.
     """
     if pool is None:
+        if shared:
+            payload = {**payload, **{name: value for name, (_, value) in shared.items()}}
         return call(fn, payload, TaskContext(on_progress, None if stop is None else stop.is_set))
-    handle = pool.submit(fn, payload, priority=priority, on_progress=on_progress)
+    handle = pool.submit(fn, payload, priority=priority, on_progress=on_progress, shared=shared)
     aborted = False
     while True:
         try:

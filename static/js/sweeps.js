@@ -13,6 +13,9 @@ const AXES = {
   rc: ["R_c", 0.3, 1.5, 4],
   rc_vibration: ["R_c on vibration", 0.2, 1, 4],
   force_limit_n: ["force limit [N]", 10, 40, 4],
+  jack_x_mm: ["jack offset X [mm]", -30, 30, 5],
+  jack_y_mm: ["jack offset Y [mm]", -30, 30, 5],
+  jack_yaw_deg: ["jack yaw [deg]", -15, 15, 5],
 };
 const OUTCOME_COLOURS = { success: "#2e9d55", stopped: "#e39b25", failed: "#c8423b", error: "#888" };
 let watching = null;
@@ -20,13 +23,21 @@ let watching = null;
 function axisPicker(id, chosen) {
   const d = AXES[chosen];
   return h("span", { class: "sweep-axis", style: "display:inline-flex;gap:0.2rem;align-items:center" },
-    h("select", { id: `${id}-name`, "aria-label": `${id} axis` },
+    h("select", { id: `${id}-name`, "aria-label": `${id} axis`, onchange: (e) => pickDefaults(id, e.target.value) },
       ...Object.entries(AXES).map(([k, v]) => h("option", { value: k, selected: k === chosen }, v[0]))),
     h("input", { id: `${id}-min`, type: "number", value: d[1], step: "any", class: "w4", "aria-label": `${id} from` }),
     "–",
     h("input", { id: `${id}-max`, type: "number", value: d[2], step: "any", class: "w4", "aria-label": `${id} to` }),
     h("input", { id: `${id}-num`, type: "number", value: d[3], min: 1, step: 1, class: "w3", "aria-label": `${id} points` }),
   );
+}
+
+/** The chosen axis' default span (from, to, points) in its picker. */
+function pickDefaults(id, name) {
+  const [, lo, hi, n] = AXES[name];
+  $(`#${id}-min`).value = lo;
+  $(`#${id}-max`).value = hi;
+  $(`#${id}-num`).value = n;
 }
 
 function gridAxis(id) {

@@ -16,7 +16,7 @@ import pytest
 
 from app.services.sweep_backends import run_cases
 from app.services.sweep_run import CaseDone, SweepRun
-from app.services.worker_tasks import model_arrays
+from app.services.worker_tasks import sweep_model
 from app.services.workers import WorkerPool
 from sim.sweep import SweepDesign
 
@@ -35,7 +35,7 @@ DESIGN_24 = {
 
 @pytest.fixture(scope="module")
 def model(learned_model):
-    return model_arrays(learned_model)
+    return sweep_model(learned_model)
 
 
 def test_the_same_design_gives_identical_rows_on_every_backend(model):

@@ -1,0 +1,115 @@
+"""The ``ray`` sweep backend under faults: an actor SIGKILLed mid-case costs that case one
+retry, a second death records it as ``error`` with the reason, and the sweep finishes.
+
+A real local Ray (started here, two CPUs, no dashboard), real actor processes found by
+the title Ray gives a worker while it runs a method (``ray::_SweepActor.run``), real
+SIGKILL. Skipped only when the ``ray`` extra is not installed (CI installs it).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from app.services.sweep_backends import run_cases
+from app.services.sweep_run import CaseDone, SweepRun
+from app.services.worker_tasks import sweep_model
+from sim.sweep import SweepDesign
+
+ray = pytest.importorskip("ray", reason="the ray extra is not installed")
+
+#: The process title of a Ray actor process while it runs a sweep case.
+RUNNING_TITLE = "ray::_SweepActor.run"
+#: The sweep must finish within this, faults included [s] (it takes about 20 s).
+NO_HANG_S = 240.0
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield
+    ray.shutdown()
+
+
+def _parent(pid: int) -> int:
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return 0
+    return int(stat.rsplit(")", 1)[1].split()[1])  # the field after the state
+
+
+def _ours(pid: int) -> bool:
+    """Whether ``pid`` descends from this test process (our Ray, not another one)."""
+    me = os.getpid()
+    while pid > 1:
+        pid = _parent(pid)
+        if pid == me:
+            return True
+    return False
+
+
+def _running_actor_pids() -> list[int]:
+    """Process ids of our Ray's actors that are running a sweep case now."""
+    pids = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            cmdline = (entry / "cmdline").read_bytes()
+        except OSError:
+            continue
+        if cmdline.startswith(RUNNING_TITLE.encode()) and _ours(int(entry.name)):
+            pids.append(int(entry.name))
+    return pids
+
+
+def _kill_running_actor(times: int, killed: list[int], stop: threading.Event) -> None:
+    """SIGKILL an actor mid-case, ``times`` times (each time a fresh actor)."""
+    for _ in range(times):
+        while not stop.is_set():
+            busy = [p for p in _running_actor_pids() if p not in killed]
+            if busy:
+                time.sleep(0.1)  # mid-case (a whole insertion takes about a second or more)
+                os.kill(busy[0], signal.SIGKILL)
+                killed.append(busy[0])
+                break
+            time.sleep(0.02)
+
+
+def test_an_actor_killed_mid_case_costs_one_retry_then_an_error_row(local_ray, learned_model):
+    model = sweep_model(learned_model)
+    design = SweepDesign.from_dict({"grid": {"amplitude_mm": [0.5], "frequency_hz": [1.0, 1.5]}})
+    killed: list[int] = []
+    stop = threading.Event()
+    killer = threading.Thread(target=_kill_running_actor, args=(2, killed, stop), daemon=True)
+    attempts: dict[int, int] = {}
+    got: list[list[dict]] = []
+
+    def on_row(done: CaseDone) -> None:
+        attempts[done.row["index"]] = done.attempts
+
+    def sweep() -> None:
+        run = SweepRun(model=model, cases=design.cases(), workers=1, on_row=on_row)
+        got.append(run_cases("ray", run))
+
+    runner = threading.Thread(target=sweep, daemon=True)
+    killer.start()
+    runner.start()
+    runner.join(NO_HANG_S)
+    stop.set()
+    killer.join(5)
+    assert not runner.is_alive(), f"the ray sweep did not finish within {NO_HANG_S} s"
+    assert len(killed) == 2 and got, (killed, got)
+    rows = got[0]
+    assert [r["index"] for r in rows] == [0, 1]
+    assert rows[0]["outcome"] == "error" and attempts[0] == 2, rows[0]
+    assert "the worker died 2 times" in rows[0]["error"]
+    assert rows[1]["outcome"] in ("success", "stopped", "failed") and attempts[1] == 1
+    assert rows[1] == run_cases("serial", SweepRun(model=model, cases=[design.case(1)]))[0]
+    assert not _running_actor_pids()  # the sweep's actors are gone
