@@ -1,9 +1,10 @@
 """What runs inside a worker process (:mod:`app.services.workers`): ``fn(payload, ctx)``.
 
 Each worker builds one cell (:func:`warm`) and keeps it, and keeps the last
-few references it resampled (keyed by the caller), so that a sweep's cases
-cost their simulation and little else. Payloads carry plain arrays and the
-sim package's frozen configs; results go back as plain values (rows, arrays,
+few sweep models it was sent and their references per jack pose (by the
+model's digest), so that a sweep's cases cost their simulation and little
+else. Payloads carry plain arrays and the sim package's frozen configs;
+results go back as plain values (rows, arrays,
 :class:`~sim.execution.ExecutionResult`). Nothing here touches the store.
 
 The same functions run in the caller's thread when there is no pool
@@ -33,7 +34,7 @@ __all__ = [
 ]
 
 #: Resampled references a worker keeps (by model and jack pose), and learned models.
-_KEEP_REFERENCES = 8
+_KEEP_REFERENCES = 16  # a few MB each (about 30 floats per control step)
 _KEEP_MODELS = 4
 #: A headless run reports progress and new events at most this often [s].
 _PROGRESS_PERIOD_S = 0.25
