@@ -18,6 +18,8 @@ Figures (one JSON object):
     live_realtime_ratio: the live cell's sim/wall ratio while the process sweep and a
         learning job ran inside the server (goal >= 0.995); live_cases_done: its cases;
         live_realtime_ratio_without_jobs: the same load just before (the machine's baseline).
+    load_avg_1m: the machine's 1-minute load average before and after (the speed-ups
+        need the cores to themselves: run it on a quiet machine).
 """
 
 from __future__ import annotations
@@ -126,6 +128,7 @@ def measure(cases: int = 200, start_s: float = 0.0, live: bool = True) -> dict[s
     from sim.demonstrator import synthesize_many
     from sim.sweep import SweepDesign
 
+    load_before = os.getloadavg()[0]
     model = sweep_model(learn(synthesize_many(6, seed=0)))
     design = SweepDesign.from_dict(_design(cases, start_s))
     workers = default_workers()
@@ -152,6 +155,8 @@ def measure(cases: int = 200, start_s: float = 0.0, live: bool = True) -> dict[s
         out["live_realtime_ratio"] = round(res["ratio"], 4)
         out["live_realtime_ratio_without_jobs"] = round(res["idle_ratio"], 4)
         out["live_cases_done"] = res["cases_done"]
+    # Other work on the machine slows the workers' simulation (not the overhead): say how busy.
+    out["load_avg_1m"] = {"before": round(load_before, 2), "after": round(os.getloadavg()[0], 2)}
     out["goals"] = GOALS
     return out
 
