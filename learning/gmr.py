@@ -31,7 +31,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from threadpoolctl import threadpool_limits  # pyright: ignore[reportMissingTypeStubs]
 
 from learning.errors import InvalidConfig, NotEnoughSamples
 
@@ -129,11 +128,12 @@ def fit_gmm(
     scale[scale <= 0] = 1.0
     z = (data - centre) / scale
     init = {} if init_labels is None else _init_from_labels(z, init_labels, components, reg_covar)
-    # imported here: scikit-learn takes ~1 s to import, and the server, the CLI and the
-    # workers import learning/ without always fitting
-    from sklearn.mixture import GaussianMixture as SkMixture  # pyright: ignore[reportMissingTypeStubs]
+    # Imported here: scikit-learn takes about a second to import, and a process that
+    # only predicts from a learned model (a sweep's worker) never fits one.
+    from sklearn.mixture import GaussianMixture as _SkGMM  # pyright: ignore[reportMissingTypeStubs]
+    from threadpoolctl import threadpool_limits  # pyright: ignore[reportMissingTypeStubs]
 
-    mixture: Any = SkMixture  # untyped: its annotations do not cover the *_init arrays
+    mixture: Any = _SkGMM  # untyped: its annotations do not cover the *_init arrays
     gm: Any = mixture(
         n_components=components,
         covariance_type="full",

@@ -168,7 +168,7 @@ def _initial_resp(z: FloatArray, k: int, labels: ArrayLike | None, seed: int) ->
         stacked = np.concatenate(list(z), axis=1)
         from sklearn.cluster import KMeans  # pyright: ignore[reportMissingTypeStubs]
 
-        kmeans: Any = KMeans  # untyped: its stubs mistype n_init (imported here: slow)
+        kmeans: Any = KMeans  # untyped: its stubs mistype n_init
         lab = np.asarray(kmeans(n_clusters=k, n_init=1, random_state=seed).fit(stacked).labels_)
     else:
         lab = np.asarray(labels).astype(np.int64)
