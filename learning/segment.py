@@ -130,9 +130,7 @@ def segment_phases(
     # one thread: OpenMP/BLAS thread pools cost seconds of spinning on small
     # problems on shared 2-core machines (measured 4.5 s vs 0.07 s for 6k samples)
     with threadpool_limits(limits=1):
-        from sklearn.cluster import KMeans  # pyright: ignore[reportMissingTypeStubs]
-
-        kmeans: Any = KMeans  # untyped: sklearn's annotations say n_init is a str (slow import)
+        kmeans: Any = KMeans  # untyped: sklearn's annotations say n_init is a str
         km = kmeans(n_clusters=phases, n_init=3, random_state=seed)
         km.fit(pooled)
     raw: NDArray[np.int64] = np.asarray(km.labels_, dtype=np.int64)
