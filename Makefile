@@ -17,15 +17,20 @@ run: $(STAMP)
 	$(BIN)/lfd-studio serve
 
 # The soak (marked slow) measures real time, so it runs alone first; then everything
-# else runs on every core (one test module per worker), printing the 15 slowest tests.
+# else runs on TEST_WORKERS workers, a whole module each, the longest modules first
+# (tests/conftest.py), printing the 15 slowest tests. One worker more than the cores:
+# the browser tests spend most of their time waiting on real-time runs.
+TEST_WORKERS ?= $(shell echo $$(( $$(nproc) + 1 )))
+XDIST := -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder
+
 test: $(STAMP)
 	bash scripts/ensure-chromium.sh
 	$(BIN)/python -m pytest -q -m slow
-	$(BIN)/python -m pytest -q -n auto --dist loadfile -m "not slow" --durations=15
+	$(BIN)/python -m pytest -q $(XDIST) -m "not slow" --durations=15
 
 # The quick loop: no soak, no browser.
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -n auto --dist loadfile -m "not slow and not browser"
+	$(BIN)/python -m pytest -q $(XDIST) -m "not slow and not browser"
 
 lint: $(STAMP)
 	$(BIN)/ruff check . && $(BIN)/ruff format --check . && $(BIN)/pyright

@@ -82,6 +82,7 @@ def exposed(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, str]
             "url": url.group(1),
             "viser": viser.group(1),
             "log": str(log_path),
+            "pid": str(proc.pid),
         }
     finally:
         proc.send_signal(signal.SIGTERM)
@@ -90,6 +91,29 @@ def exposed(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, str]
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait(10)
+
+
+def _listening(pid: int, port: int) -> set[str]:
+    """The addresses on which process ``pid`` listens on TCP ``port`` (from /proc: its
+    socket inodes, matched in the network namespace's TCP tables; IPv6 as raw hex)."""
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    hosts = set()
+    for table in ("tcp", "tcp6"):
+        for line in Path(f"/proc/{pid}/net/{table}").read_text().splitlines()[1:]:
+            fields = line.split()
+            local, state, inode = fields[1], fields[3], fields[9]
+            ip_hex, port_hex = local.split(":")
+            if state == "0A" and inode in inodes and int(port_hex, 16) == port:
+                v4 = table == "tcp"
+                hosts.add(socket.inet_ntoa(bytes.fromhex(ip_hex)[::-1]) if v4 else f"[{ip_hex}]")
+    return hosts
 
 
 def test_a_non_loopback_bind_without_a_token_refuses_to_start(tmp_path):
@@ -149,8 +173,9 @@ def test_viser_binds_the_same_host_and_the_exposure_is_said(exposed):
     assert viser.host == HOST
     with socket.create_connection((HOST, viser.port), timeout=5):
         pass  # listening on the studio's host...
-    with pytest.raises(OSError), socket.create_connection(("127.0.0.1", viser.port), timeout=5):
-        pass  # ...and only there
+    # ...and only there: the server's own listening sockets on that port (another
+    # process of the machine may well hold the same port number on 127.0.0.1)
+    assert _listening(int(exposed["pid"]), viser.port) == {HOST}
     log = Path(exposed["log"]).read_text(errors="replace")
     assert f"warning: {HOST} is not loopback" in log
     assert "the 3D view has no authentication" in log
