@@ -12,7 +12,7 @@ from app.errors import Conflict
 from app.schemas import SynthesizeIn
 from app.services import demo_formats
 from app.services.core import Core
-from app.services.jobs import worker_cell
+from app.services.worker_tasks import cell as worker_cell
 from sim.fixture import FixturePose
 
 __all__ = ["delete_demo", "import_demo", "paths", "start_synthesis", "synthesize_into"]

@@ -14,9 +14,9 @@
   (:mod:`app.services.workers`), so that it never holds the GIL of the live
   simulation thread; the results come back here and this process writes them.
 
-Worker threads that need a simulated cell (headless runs, synthesis, dry
-runs) use :func:`worker_cell`: one :class:`~sim.cell.Cell` per thread, never
-the live one.
+Lane threads that need a simulated cell (synthesis) use
+:func:`app.services.worker_tasks.cell`, as the worker processes do: one
+:class:`~sim.cell.Cell` per thread, never the live one.
 """
 
 from __future__ import annotations
@@ -36,20 +36,7 @@ from app.services.workers import WorkerPool
 
 log = logging.getLogger("lfd_studio.jobs")
 
-__all__ = ["Job", "Jobs", "StoreWriter", "worker_cell"]
-
-_local = threading.local()
-
-
-def worker_cell() -> Any:
-    """This worker thread's own cell (built on first use, reset by its users)."""
-    cell = getattr(_local, "cell", None)
-    if cell is None:
-        from sim import Cell
-
-        cell = Cell()
-        _local.cell = cell
-    return cell
+__all__ = ["Job", "Jobs", "StoreWriter"]
 
 
 class StoreWriter:
