@@ -34,6 +34,8 @@ LONGEST_FIRST = (
     "sim/test_generalise.py",  # ~26 s
     "app/test_api_live.py",  # ~25 s
     "app/test_sweeps_api.py",
+    "app/test_sweeps_ray.py",  # ~27 s with Ray's start
+    "app/test_sweeps_pose.py",
 )
 _HERE = Path(__file__).resolve().parent
 

@@ -16,6 +16,7 @@ import re
 import signal
 import subprocess
 import sys
+import threading
 import time
 import warnings
 from collections.abc import Callable, Iterator
@@ -155,6 +156,28 @@ def wait_for(
         if time.monotonic() > deadline:
             pytest.fail(f"timed out after {timeout} s; last value: {value!r}"[:2000])
         time.sleep(period)
+
+
+def kill_busy(
+    busy_pids: Callable[[], list[int]],
+    times: int,
+    killed: list[int],
+    stop: threading.Event | None = None,
+    timeout: float = 120.0,
+) -> None:
+    """SIGKILL a process that ``busy_pids()`` says is running a case, ``times`` times
+    (each time a fresh one), appending each pid to ``killed``; gives up on ``stop`` or
+    after ``timeout`` s per kill."""
+    for _ in range(times):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and not (stop is not None and stop.is_set()):
+            busy = [p for p in busy_pids() if p not in killed]
+            if busy:
+                time.sleep(0.1)  # mid-case (a whole insertion takes about a second or more)
+                os.kill(busy[0], signal.SIGKILL)
+                killed.append(busy[0])
+                break
+            time.sleep(0.02)
 
 
 def wait_job(http: Any, job_id: int, timeout: float = 120.0) -> dict[str, Any]:

@@ -170,7 +170,7 @@ def test_every_change_without_the_token_is_401_and_changes_nothing(exposed):
 
 def test_viser_binds_the_same_host_and_the_exposure_is_said(exposed):
     viser = httpx.URL(exposed["viser"])
-    assert viser.host == HOST
+    assert viser.host == HOST and viser.port is not None
     with socket.create_connection((HOST, viser.port), timeout=5):
         pass  # listening on the studio's host...
     # ...and only there: the server's own listening sockets on that port (another

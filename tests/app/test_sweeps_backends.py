@@ -7,8 +7,6 @@ only when the ``ray`` extra is not installed; CI installs it).
 from __future__ import annotations
 
 import importlib.util
-import os
-import signal
 import threading
 import time
 
@@ -19,6 +17,7 @@ from app.services.sweep_run import CaseDone, SweepRun
 from app.services.worker_tasks import sweep_model
 from app.services.workers import WorkerPool
 from sim.sweep import SweepDesign
+from tests.app.conftest import kill_busy
 
 #: 3 amplitudes x 2 frequencies x 2 controllers x 2 seeds = 24 cases, from the jack's mouth.
 DESIGN_24 = {
@@ -55,25 +54,11 @@ def test_the_same_design_gives_identical_rows_on_every_backend(model):
     assert ray == serial
 
 
-def _kill_busy_worker(pool: WorkerPool, times: int, log: list[int]) -> None:
-    """SIGKILL the worker running a case, ``times`` times (each a fresh worker)."""
-    for _ in range(times):
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline:
-            busy = [p for p in pool.busy_pids() if p not in log]
-            if busy:
-                time.sleep(0.1)  # mid-case (a whole insertion takes about a second or more)
-                os.kill(busy[0], signal.SIGKILL)
-                log.append(busy[0])
-                break
-            time.sleep(0.02)
-
-
 def test_a_worker_killed_mid_case_costs_one_retry_then_an_error_row(model):
     design = SweepDesign.from_dict({"grid": {"amplitude_mm": [0.5], "frequency_hz": [1.0, 1.5]}})
     pool = WorkerPool(1, warm="app.services.worker_tasks:warm")
     killed: list[int] = []
-    killer = threading.Thread(target=_kill_busy_worker, args=(pool, 2, killed))
+    killer = threading.Thread(target=kill_busy, args=(pool.busy_pids, 2, killed))
     killer.start()
     attempts: dict[int, int] = {}
 

@@ -9,9 +9,7 @@ SIGKILL. Skipped only when the ``ray`` extra is not installed (CI installs it).
 from __future__ import annotations
 
 import os
-import signal
 import threading
-import time
 from pathlib import Path
 
 import pytest
@@ -20,6 +18,7 @@ from app.services.sweep_backends import run_cases
 from app.services.sweep_run import CaseDone, SweepRun
 from app.services.worker_tasks import sweep_model
 from sim.sweep import SweepDesign
+from tests.app.conftest import kill_busy
 
 ray = pytest.importorskip("ray", reason="the ray extra is not installed")
 
@@ -69,25 +68,14 @@ def _running_actor_pids() -> list[int]:
     return pids
 
 
-def _kill_running_actor(times: int, killed: list[int], stop: threading.Event) -> None:
-    """SIGKILL an actor mid-case, ``times`` times (each time a fresh actor)."""
-    for _ in range(times):
-        while not stop.is_set():
-            busy = [p for p in _running_actor_pids() if p not in killed]
-            if busy:
-                time.sleep(0.1)  # mid-case (a whole insertion takes about a second or more)
-                os.kill(busy[0], signal.SIGKILL)
-                killed.append(busy[0])
-                break
-            time.sleep(0.02)
-
-
 def test_an_actor_killed_mid_case_costs_one_retry_then_an_error_row(local_ray, learned_model):
     model = sweep_model(learned_model)
     design = SweepDesign.from_dict({"grid": {"amplitude_mm": [0.5], "frequency_hz": [1.0, 1.5]}})
     killed: list[int] = []
     stop = threading.Event()
-    killer = threading.Thread(target=_kill_running_actor, args=(2, killed, stop), daemon=True)
+    killer = threading.Thread(
+        target=kill_busy, args=(_running_actor_pids, 2, killed, stop), daemon=True
+    )
     attempts: dict[int, int] = {}
     got: list[list[dict]] = []
 
