@@ -10,8 +10,12 @@ moves at 25 Hz, a viser client) measures the live cell's real-time ratio.
 
 Figures (one JSON object):
     cases; serial_cases_per_s, process_cases_per_s, ray_cases_per_s (each with
-        its wall time, pool start-up included); process_speedup, ray_vs_process.
-    rows_identical: the three backends gave the same rows (ray: when it ran).
+        its wall time, pool start-up included; ray: a local Ray started and stopped
+        for the run, as without ``--ray-address``); process_speedup, ray_vs_process.
+    ray_joined_cases_per_s, ray_joined_vs_process: the same on a local cluster that
+        is already running (as ``--ray-address`` joins one): the actors' start is
+        timed, the cluster's start and stop are not.
+    rows_identical: every backend gave the same rows (ray: when it ran).
     compute_ms_per_case: the simulation of one case (mean, in the workers).
     overhead_ms_per_case: a process case's cost beyond its simulation:
         ``workers * wall / cases - compute`` (start-up, transfer, scheduling).
@@ -59,8 +63,8 @@ def _backends(model: Any, design: Any, workers: int) -> dict[str, Any]:
     from app.services.sweep_run import CaseDone, SweepRun
 
     out: dict[str, Any] = {}
-    for backend in ("serial", "process", "ray"):
-        if backend == "ray" and not sweep_ray.available():
+    for backend in ("serial", "process", "ray", "ray_joined"):
+        if backend.startswith("ray") and not sweep_ray.available():
             out[backend] = None
             continue
         compute: list[float] = []
@@ -68,12 +72,21 @@ def _backends(model: Any, design: Any, workers: int) -> dict[str, Any]:
         def on_row(done: CaseDone, compute: list[float] = compute) -> None:
             compute.append(done.compute_s)
 
+        joined = backend == "ray_joined"
+        if joined:  # a running cluster, as `--ray-address` joins one: start-up not timed
+            import ray
+
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
         t0 = time.perf_counter()
-        rows = run_cases(
-            backend,
-            SweepRun(model=model, cases=design.cases(), on_row=on_row, workers=workers),
-        )
-        wall = time.perf_counter() - t0
+        try:
+            rows = run_cases(
+                "ray" if joined else backend,
+                SweepRun(model=model, cases=design.cases(), on_row=on_row, workers=workers),
+            )
+            wall = time.perf_counter() - t0
+        finally:
+            if joined:
+                ray.shutdown()  # pyright: ignore[reportPossiblyUnboundVariable]
         out[backend] = {"rows": rows, "wall_s": wall, "compute_s": sum(compute) / len(compute)}
     return out
 
@@ -133,14 +146,19 @@ def measure(cases: int = 200, start_s: float = 0.0, live: bool = True) -> dict[s
     design = SweepDesign.from_dict(_design(cases, start_s))
     workers = default_workers()
     got = _backends(model, design, workers)
-    serial, proc, ray = got["serial"], got["process"], got["ray"]
+    serial, proc, ray, joined = got["serial"], got["process"], got["ray"], got["ray_joined"]
     out: dict[str, Any] = {"cases": cases, "workers": workers, "start_s": start_s}
     for name, r in got.items():
         out[f"{name}_cases_per_s"] = None if r is None else round(cases / r["wall_s"], 3)
         out[f"{name}_wall_s"] = None if r is None else round(r["wall_s"], 2)
     out["process_speedup"] = round(serial["wall_s"] / proc["wall_s"], 3)
     out["ray_vs_process"] = None if ray is None else round(proc["wall_s"] / ray["wall_s"], 3)
-    same = serial["rows"] == proc["rows"] and (ray is None or ray["rows"] == serial["rows"])
+    out["ray_joined_vs_process"] = (
+        None if joined is None else round(proc["wall_s"] / joined["wall_s"], 3)
+    )
+    same = serial["rows"] == proc["rows"] and all(
+        r is None or r["rows"] == serial["rows"] for r in (ray, joined)
+    )
     out["rows_identical"] = bool(same)
     compute = proc["compute_s"]
     out["compute_ms_per_case"] = round(compute * 1e3, 1)
