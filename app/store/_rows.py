@@ -52,6 +52,49 @@ def require(conn: sqlite3.Connection, table: str, kind: str, row_id: object) -> 
     return row
 
 
+#: The statuses of a run or sweep that is still to finish.
+ACTIVE = ("queued", "running")
+
+
+def require_active(
+    conn: sqlite3.Connection, table: str, kind: str, row_id: int, action: str
+) -> sqlite3.Row:
+    """The row ``row_id`` of ``table`` (a run or a sweep), which must be queued or running
+    to ``action``; :class:`InvalidRecord` says its status otherwise."""
+    row = require(conn, table, kind, row_id)
+    if row["status"] not in ACTIVE:
+        raise InvalidRecord(
+            f"{kind} {row_id} is already {row['status']}; only a queued or running {kind} "
+            f"can {action}"
+        )
+    return row
+
+
+def insert_queued(conn: sqlite3.Connection, table: str, values: dict[str, object]) -> int:
+    """Insert a ``queued`` row of ``table`` (runs, sweeps) from ``values`` (its columns,
+    ``session_id`` and ``model_id`` among them: the session and a given model must
+    exist); returns its id."""
+    require(conn, "sessions", "session", values["session_id"])
+    if values.get("model_id") is not None:
+        require(conn, "models", "model", values["model_id"])
+    columns = ", ".join([*values, "status", "created"])
+    marks = ", ".join("?" * len(values))
+    cur = conn.execute(
+        f"INSERT INTO {table} ({columns}) VALUES ({marks}, 'queued', ?)", (*values.values(), now())
+    )
+    assert cur.lastrowid is not None
+    return int(cur.lastrowid)
+
+
+def mark_running(conn: sqlite3.Connection, table: str, kind: str, row_id: int) -> None:
+    """``queued`` -> ``running`` (a no-op on one already running; its start time kept)."""
+    require_active(conn, table, kind, row_id, "start")
+    conn.execute(
+        f"UPDATE {table} SET status = 'running', started = COALESCE(started, ?) WHERE id = ?",
+        (now(), row_id),
+    )
+
+
 def read_blobs(
     conn: sqlite3.Connection, table: str, key: str, row_id: int
 ) -> dict[str, np.ndarray]:

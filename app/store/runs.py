@@ -17,12 +17,22 @@ import numpy as np
 
 from app.store._codec import decode_json, encode_arrays, encode_dict, encode_json
 from app.store._db import Database
-from app.store._rows import check_kind, now, read_blobs, require, select, write_blobs
+from app.store._rows import (
+    ACTIVE,
+    check_kind,
+    insert_queued,
+    mark_running,
+    now,
+    read_blobs,
+    require,
+    require_active,
+    select,
+    write_blobs,
+)
 from app.store.errors import InvalidRecord
 
 KINDS = ("run", "experiment")
 STATUSES = ("queued", "running", "succeeded", "failed", "stopped", "interrupted")
-ACTIVE = ("queued", "running")
 #: The statuses :meth:`Runs.finish` accepts.
 FINAL = ("succeeded", "failed", "stopped")
 MAX_EVENT_KIND = 64
@@ -56,12 +66,7 @@ def _event(row: sqlite3.Row) -> dict[str, Any]:
 
 
 def _active(conn: sqlite3.Connection, run_id: int, action: str) -> sqlite3.Row:
-    row = require(conn, "runs", "run", run_id)
-    if row["status"] not in ACTIVE:
-        raise InvalidRecord(
-            f"run {run_id} is already {row['status']}; only a queued or running run can {action}"
-        )
-    return row
+    return require_active(conn, "runs", "run", run_id, action)
 
 
 def _insert_event(
@@ -100,26 +105,14 @@ class Runs:
         """A ``queued`` run; the session and the model (if given) must exist. Returns its id."""
         kind = check_kind(kind, "a run kind", KINDS)
         params_json = encode_dict(params, "run parameters")
+        values = {"session_id": session_id, "model_id": model_id, "kind": kind}
         with self._db.write() as conn:
-            require(conn, "sessions", "session", session_id)
-            if model_id is not None:
-                require(conn, "models", "model", model_id)
-            cur = conn.execute(
-                "INSERT INTO runs (session_id, model_id, kind, params, status, created)"
-                " VALUES (?, ?, ?, ?, 'queued', ?)",
-                (session_id, model_id, kind, params_json, now()),
-            )
-            assert cur.lastrowid is not None
-            return int(cur.lastrowid)
+            return insert_queued(conn, "runs", {**values, "params": params_json})
 
     def mark_running(self, run_id: int) -> None:
         """``queued`` -> ``running`` (a no-op on a run already running)."""
         with self._db.write() as conn:
-            _active(conn, run_id, "start")
-            conn.execute(
-                "UPDATE runs SET status = 'running', started = COALESCE(started, ?) WHERE id = ?",
-                (now(), run_id),
-            )
+            mark_running(conn, "runs", "run", run_id)
 
     def update_progress(self, run_id: int, progress: float) -> None:
         """Set the progress (0 to 1) of an active run; a queued run becomes ``running``."""

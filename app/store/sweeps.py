@@ -14,11 +14,19 @@ from typing import Any
 
 from app.store._codec import decode_json, encode_dict, encode_json
 from app.store._db import Database
-from app.store._rows import check_kind, now, require, select
+from app.store._rows import (
+    ACTIVE,
+    check_kind,
+    insert_queued,
+    mark_running,
+    now,
+    require,
+    require_active,
+    select,
+)
 from app.store.errors import InvalidRecord
 
 STATUSES = ("queued", "running", "succeeded", "failed", "stopped", "interrupted")
-ACTIVE = ("queued", "running")
 FINAL = ("succeeded", "failed", "stopped")
 #: Statuses from which a sweep may resume.
 RESUMABLE = ("failed", "stopped", "interrupted")
@@ -53,13 +61,7 @@ def _info(conn: sqlite3.Connection, row: sqlite3.Row) -> dict[str, Any]:
 
 
 def _active(conn: sqlite3.Connection, sweep_id: int, action: str) -> sqlite3.Row:
-    row = require(conn, "sweeps", "sweep", sweep_id)
-    if row["status"] not in ACTIVE:
-        raise InvalidRecord(
-            f"sweep {sweep_id} is already {row['status']}; only a queued or running sweep "
-            f"can {action}"
-        )
-    return row
+    return require_active(conn, "sweeps", "sweep", sweep_id, action)
 
 
 class Sweeps:
@@ -89,25 +91,14 @@ class Sweeps:
         if isinstance(cases, bool) or not isinstance(cases, int) or cases < 1:
             raise InvalidRecord(f"a sweep needs at least one case, got {cases!r}")
         design_json = encode_dict(design, "the sweep design")
+        values = {"session_id": session_id, "model_id": model_id, "design": design_json}
         with self._db.write() as conn:
-            require(conn, "sessions", "session", session_id)
-            if model_id is not None:
-                require(conn, "models", "model", model_id)
-            cur = conn.execute(
-                "INSERT INTO sweeps (session_id, model_id, design, backend, cases, status,"
-                " created) VALUES (?, ?, ?, ?, ?, 'queued', ?)",
-                (session_id, model_id, design_json, backend, cases, now()),
-            )
-            assert cur.lastrowid is not None
-            return int(cur.lastrowid)
+            return insert_queued(conn, "sweeps", {**values, "backend": backend, "cases": cases})
 
     def mark_running(self, sweep_id: int) -> None:
+        """``queued`` -> ``running`` (a no-op on a sweep already running)."""
         with self._db.write() as conn:
-            _active(conn, sweep_id, "start")
-            conn.execute(
-                "UPDATE sweeps SET status = 'running', started = COALESCE(started, ?) WHERE id = ?",
-                (now(), sweep_id),
-            )
+            mark_running(conn, "sweeps", "sweep", sweep_id)
 
     def add_row(self, sweep_id: int, row: Mapping[str, Any]) -> None:
         """Store one finished case (``row["index"]``, ``row["outcome"]``); a case stored
