@@ -86,7 +86,7 @@ def insert_queued(conn: sqlite3.Connection, table: str, values: dict[str, object
     return int(cur.lastrowid)
 
 
-def mark_running(conn: sqlite3.Connection, table: str, kind: str, row_id: int) -> None:
+def set_running(conn: sqlite3.Connection, table: str, kind: str, row_id: int) -> None:
     """``queued`` -> ``running`` (a no-op on one already running; its start time kept)."""
     require_active(conn, table, kind, row_id, "start")
     conn.execute(

@@ -21,12 +21,12 @@ from app.store._rows import (
     ACTIVE,
     check_kind,
     insert_queued,
-    mark_running,
     now,
     read_blobs,
     require,
     require_active,
     select,
+    set_running,
     write_blobs,
 )
 from app.store.errors import InvalidRecord
@@ -112,7 +112,7 @@ class Runs:
     def mark_running(self, run_id: int) -> None:
         """``queued`` -> ``running`` (a no-op on a run already running)."""
         with self._db.write() as conn:
-            mark_running(conn, "runs", "run", run_id)
+            set_running(conn, "runs", "run", run_id)
 
     def update_progress(self, run_id: int, progress: float) -> None:
         """Set the progress (0 to 1) of an active run; a queued run becomes ``running``."""

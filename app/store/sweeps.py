@@ -18,11 +18,11 @@ from app.store._rows import (
     ACTIVE,
     check_kind,
     insert_queued,
-    mark_running,
     now,
     require,
     require_active,
     select,
+    set_running,
 )
 from app.store.errors import InvalidRecord
 
@@ -98,7 +98,7 @@ class Sweeps:
     def mark_running(self, sweep_id: int) -> None:
         """``queued`` -> ``running`` (a no-op on a sweep already running)."""
         with self._db.write() as conn:
-            mark_running(conn, "sweeps", "sweep", sweep_id)
+            set_running(conn, "sweeps", "sweep", sweep_id)
 
     def add_row(self, sweep_id: int, row: Mapping[str, Any]) -> None:
         """Store one finished case (``row["index"]``, ``row["outcome"]``); a case stored
