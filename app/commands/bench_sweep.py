@@ -29,9 +29,11 @@ Figures (one JSON object):
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -57,6 +59,19 @@ def _design(cases: int, start_s: float) -> dict[str, Any]:
     }
 
 
+@contextlib.contextmanager
+def _running_cluster(workers: int) -> Iterator[None]:
+    """A local Ray cluster started before the timed part and stopped after it (what a
+    sweep joining a running cluster with ``--ray-address`` sees)."""
+    import ray
+
+    ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    try:
+        yield
+    finally:
+        ray.shutdown()
+
+
 def _backends(model: Any, design: Any, workers: int) -> dict[str, Any]:
     from app.services import sweep_ray
     from app.services.sweep_backends import run_cases
@@ -73,20 +88,13 @@ def _backends(model: Any, design: Any, workers: int) -> dict[str, Any]:
             compute.append(done.compute_s)
 
         joined = backend == "ray_joined"
-        if joined:  # a running cluster, as `--ray-address` joins one: start-up not timed
-            import ray
-
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
-        t0 = time.perf_counter()
-        try:
+        with _running_cluster(workers) if joined else contextlib.nullcontext():
+            t0 = time.perf_counter()
             rows = run_cases(
                 "ray" if joined else backend,
                 SweepRun(model=model, cases=design.cases(), on_row=on_row, workers=workers),
             )
             wall = time.perf_counter() - t0
-        finally:
-            if joined:
-                ray.shutdown()  # pyright: ignore[reportPossiblyUnboundVariable]
         out[backend] = {"rows": rows, "wall_s": wall, "compute_s": sum(compute) / len(compute)}
     return out
 
