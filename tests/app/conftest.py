@@ -190,6 +190,16 @@ def wait_job(http: Any, job_id: int, timeout: float = 120.0) -> dict[str, Any]:
     return job
 
 
+def small_model(http: Any, seed: int) -> tuple[list[int], int]:
+    """Synthesise two scripted demonstrations (seeds ``seed``...) over REST and learn a
+    small model from them (6 phases, 8 components); ``(demo_ids, model_id)``."""
+    job = http.post("/api/demos/synthesize", json={"count": 2, "seed": seed}).json()
+    demo_ids = wait_job(http, job["id"])["result"]["demo_ids"]
+    r = http.post("/api/models", json={"demo_ids": demo_ids, "clusters": 6, "components": 8})
+    assert r.status_code == 201 and r.json()["status"] == "ready", r.text
+    return demo_ids, int(r.json()["id"])
+
+
 def wait_run(http: Any, run_id: int, timeout: float = 120.0) -> dict[str, Any]:
     return wait_for(
         lambda: http.get(f"/api/runs/{run_id}", params={"traces": "false"}).json(),
@@ -223,8 +233,5 @@ def inproc(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Any, Any]
 def trained(inproc: tuple[Any, Any]) -> dict[str, Any]:
     """Two scripted demonstrations and a model learned from them, in the in-process app."""
     client, _ = inproc
-    job = client.post("/api/demos/synthesize", json={"count": 2, "seed": 10}).json()
-    demo_ids = wait_job(client, job["id"])["result"]["demo_ids"]
-    r = client.post("/api/models", json={"demo_ids": demo_ids, "clusters": 6, "components": 8})
-    assert r.status_code == 201, r.text
-    return {"demo_ids": demo_ids, "model_id": r.json()["id"]}
+    demo_ids, model_id = small_model(client, seed=10)
+    return {"demo_ids": demo_ids, "model_id": model_id}

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from tests.app.conftest import wait_for, wait_job
+from tests.app.conftest import small_model, wait_for
 
 
 def test_sigkill_during_recording_keeps_the_partial_demonstration(server):
@@ -47,16 +47,11 @@ def test_sigkill_during_recording_keeps_the_partial_demonstration(server):
 def test_sigkill_during_a_run_marks_it_interrupted(server):
     srv = server()
     http = srv.http
-    job = http.post("/api/demos/synthesize", json={"count": 2, "seed": 3}).json()
-    demo_ids = wait_job(http, job["id"])["result"]["demo_ids"]
-    model = http.post(
-        "/api/models", json={"demo_ids": demo_ids, "clusters": 6, "components": 8}
-    ).json()
-    assert model["status"] == "ready", model
+    demo_ids, model_id = small_model(http, seed=3)
     run = http.post(
         "/api/runs",
         json={
-            "model_id": model["id"],
+            "model_id": model_id,
             "disturbance": {"kind": "vibration", "amplitude_mm": 1.0, "frequency_hz": 1.0},
         },
     ).json()
@@ -75,7 +70,7 @@ def test_sigkill_during_a_run_marks_it_interrupted(server):
     assert after["events"][-1]["kind"] == "interrupted"
     assert after["events"][-1]["data"]["previous_status"] == "running"
     # Nothing is stuck: a new run can execute now.
-    again = http2.post("/api/runs", json={"model_id": model["id"], "realtime": False})
+    again = http2.post("/api/runs", json={"model_id": model_id, "realtime": False})
     assert again.status_code == 202, again.text
     assert wait_for(
         lambda: http2.get(f"/api/runs/{again.json()['id']}", params={"traces": "false"}).json(),
@@ -106,12 +101,8 @@ def test_sigterm_ends_a_recording_and_a_run_cleanly(server):
     http = srv.http
     demo = http.get(f"/api/demos/{demo_id}").json()
     assert demo["status"] == "incomplete" and not demo["recovered"] and demo["samples"] >= 50
-    job = http.post("/api/demos/synthesize", json={"count": 2, "seed": 5}).json()
-    demo_ids = wait_job(http, job["id"])["result"]["demo_ids"]
-    model = http.post(
-        "/api/models", json={"demo_ids": demo_ids, "clusters": 6, "components": 8}
-    ).json()
-    run_id = http.post("/api/runs", json={"model_id": model["id"]}).json()["id"]
+    _, model_id = small_model(http, seed=5)
+    run_id = http.post("/api/runs", json={"model_id": model_id}).json()["id"]
     time.sleep(1.0)
     assert srv.terminate() == 0
 

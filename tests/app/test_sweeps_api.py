@@ -11,19 +11,13 @@ import time
 
 import pytest
 
-from tests.app.conftest import wait_for, wait_job
+from tests.app.conftest import small_model, wait_for
 
 GRID = {"amplitude_mm": [0.5, 2.0], "frequency_hz": [0.5, 1.0, 1.5, 2.0, 2.5, 3.0]}
 
 
 def _model(http) -> int:
-    job = http.post("/api/demos/synthesize", json={"count": 2, "seed": 3}).json()
-    demo_ids = wait_job(http, job["id"])["result"]["demo_ids"]
-    model = http.post(
-        "/api/models", json={"demo_ids": demo_ids, "clusters": 6, "components": 8}
-    ).json()
-    assert model["status"] == "ready", model
-    return int(model["id"])
+    return small_model(http, seed=3)[1]
 
 
 def _sweep(http, sweep_id: int, **params) -> dict:
