@@ -146,6 +146,27 @@ def test_the_tube_shows_its_force_colours_around_the_taught_path(
     assert found >= 0.8 * n, f"tube colours found at {found} of {n} reference samples"
 
 
+def _type_time(page: Any, box: Any, at: float, tries: int = 3) -> str:
+    """Type ``at`` into the slider's number box and press Enter; the preview line once
+    it says ``t = at``. Typed again when the line does not follow within 10 s: viser's
+    number box now and then keeps its previous value (seen in 2 of 7 suite runs, always
+    on the second value typed; the cause is not found), as a user would retype it."""
+    pattern = rf"preview plug: t = {at:.2f} s"
+    for attempt in range(1, tries + 1):
+        box.fill(f"{at}")
+        box.press("Enter")
+        try:
+            return _wait_text(page, pattern, timeout=10)
+        except AssertionError:
+            if attempt == tries:
+                shown = page.get_by_text(re.compile(r"preview plug:")).all_inner_texts()
+                raise AssertionError(
+                    f"typed {at} {tries} times; the box holds {box.input_value()!r}, "
+                    f"the panel says {shown}"
+                ) from None
+    raise AssertionError("unreachable")
+
+
 def test_the_time_slider_moves_the_preview_plug_along_the_reference(
     studio: Studio, new_page: Any, artifacts: Path, home: dict[str, Any]
 ) -> None:
@@ -162,9 +183,7 @@ def test_the_time_slider_moves_the_preview_plug_along_the_reference(
     box = page.locator(f"xpath=//div[@id='{slider_id}']/following-sibling::div//input")
     for fraction in (0.35, 0.8):
         at = round(fraction * float(t[-1]), 2)
-        box.fill(f"{at}")
-        box.press("Enter")
-        line = _wait_text(page, rf"preview plug: t = {at:.2f} s", timeout=30)
+        line = _type_time(page, box, at)
         m = re.search(r"at \(([^)]*)\) mm", line)
         assert m, line
         drawn = np.array(m.group(1).split(","), float) * 1e-3
