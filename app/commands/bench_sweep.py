@@ -10,8 +10,10 @@ moves at 25 Hz, a viser client) measures the live cell's real-time ratio.
 
 Figures (one JSON object):
     cases; serial_cases_per_s, process_cases_per_s, ray_cases_per_s (each with
-        its wall time, pool start-up included; ray: a local Ray started and stopped
-        for the run, as without ``--ray-address``); process_speedup, ray_vs_process.
+        its wall time until the last row, pool start-up included; ray: a local Ray
+        started for the run, as without ``--ray-address``: its start is timed, its stop
+        runs after the last row on a background thread, as in a sweep);
+        process_speedup, ray_vs_process.
     ray_joined_cases_per_s, ray_joined_vs_process: the same on a local cluster that
         is already running (as ``--ray-address`` joins one): the actors' start is
         timed, the cluster's start and stop are not.
@@ -65,6 +67,9 @@ def _running_cluster(workers: int) -> Iterator[None]:
     sweep joining a running cluster with ``--ray-address`` sees)."""
     import ray
 
+    from app.services.sweep_ray import wait_stopped
+
+    wait_stopped()  # the local Ray of the cold run stops in the background
     ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
     try:
         yield

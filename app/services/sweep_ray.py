@@ -7,8 +7,12 @@ reference per jack pose.
 With an address (``ray_address``, else ``$LFD_STUDIO_RAY_ADDRESS``; ``auto``
 as Ray defines it) the sweep joins that cluster, whose nodes must have
 lfd-studio installed (``pip install 'lfd-studio[ray]'``); without one a local
-Ray starts for the run and stops after it. An actor that dies costs its case
-one retry on a fresh actor; a stop kills the actors (running cases end at once).
+Ray starts for the run and stops after it: the actors are killed at once and the
+cluster's own processes are stopped on a background thread (about 1.4 s, most of
+it Ray waiting on its autoscaler monitor), so the rows are out while Ray winds down;
+the next start waits for that (:func:`wait_stopped`), and so does the interpreter's
+exit. An actor that dies costs its case one retry on a fresh actor; a stop kills
+the actors (running cases end at once).
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ from __future__ import annotations
 import importlib.util
 import logging
 import os
+import threading
 from collections import deque
 from typing import Any
 
@@ -24,10 +29,15 @@ from app.services.workers import TaskContext, default_workers
 from sim.errors import InvalidParameter
 from sim.sweep import Case, error_row
 
-__all__ = ["ADDRESS_ENV", "available", "run_ray"]
+__all__ = ["ADDRESS_ENV", "available", "run_ray", "wait_stopped"]
 
 #: The environment variable naming the Ray cluster to join.
 ADDRESS_ENV = "LFD_STUDIO_RAY_ADDRESS"
+
+_log = logging.getLogger(__name__)
+#: The thread stopping the local Ray of the last run (at most one).
+_stopping: list[threading.Thread] = []
+_stopping_lock = threading.Lock()
 
 
 def available() -> bool:
@@ -65,10 +75,35 @@ class _SweepActor:
         return os.getpid()
 
 
+def wait_stopped() -> None:
+    """Return once the local Ray of an earlier run has stopped (at once if none is
+    stopping); call it before ``ray.init`` outside this module."""
+    with _stopping_lock:
+        while _stopping:
+            _stopping.pop().join()
+
+
+def _stop_in_background() -> None:
+    """Stop the local Ray this module started, on a (non-daemon) thread."""
+    import ray
+
+    def stop() -> None:
+        try:
+            ray.shutdown()
+        except Exception:  # a failed stop must not hide the sweep's result
+            _log.exception("stopping the local Ray failed")
+
+    with _stopping_lock:
+        thread = threading.Thread(target=stop, name="lfd-ray-shutdown")
+        thread.start()
+        _stopping.append(thread)
+
+
 def _connect(run: SweepRun) -> bool:
     """Join or start Ray; True when this call started it (and must shut it down)."""
     import ray
 
+    wait_stopped()
     if ray.is_initialized():
         return False
     address = run.ray_address or os.environ.get(ADDRESS_ENV) or None
@@ -133,5 +168,5 @@ def run_ray(run: SweepRun) -> list[dict[str, Any]]:
         for actor in actors:
             ray.kill(actor)
         if started:
-            ray.shutdown()
+            _stop_in_background()
     return rows

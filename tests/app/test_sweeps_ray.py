@@ -30,6 +30,9 @@ NO_HANG_S = 240.0
 
 @pytest.fixture(scope="module")
 def local_ray():
+    from app.services.sweep_ray import wait_stopped
+
+    wait_stopped()  # a local Ray that an earlier test's sweep started may still be stopping
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     yield
     ray.shutdown()
