@@ -148,12 +148,18 @@ def test_the_tube_shows_its_force_colours_around_the_taught_path(
 
 def _type_time(page: Any, box: Any, at: float, tries: int = 3) -> str:
     """Type ``at`` into the slider's number box and press Enter; the preview line once
-    it says ``t = at``. Typed again when the line does not follow within 10 s: viser's
-    number box now and then keeps its previous value (seen in 2 of 7 suite runs, always
-    on the second value typed; the cause is not found), as a user would retype it."""
+    it says ``t = at``. Typed again, key by key after clearing the box, when the line
+    does not follow within 10 s: on a loaded machine the box now and then shows the
+    value while the studio never got it (seen in 3 of 9 suite runs; the cause is not
+    found), and filling in the same text again sends nothing (the input's value does
+    not change), so the retry types it as a user would."""
     pattern = rf"preview plug: t = {at:.2f} s"
     for attempt in range(1, tries + 1):
-        box.fill(f"{at}")
+        if attempt == 1:
+            box.fill(f"{at}")
+        else:
+            box.fill("")
+            box.press_sequentially(f"{at}", delay=80)
         box.press("Enter")
         try:
             return _wait_text(page, pattern, timeout=10)
