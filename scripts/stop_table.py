@@ -16,7 +16,9 @@ configuration and the vibration's phase at the planned engagement drawn as the
   a stop; ``stop_periods_from_slide``: the same from the slide's start (with a phase
   lead the slide starts before the plug is in the jack);
 - ``latch_periods``: when the latch engaged, same origin; ``in_time``: the stop came
-  within one period or before the latch, whichever is first (None without a stop);
+  within one period or before the latch, whichever is first, or before the plug
+  engaged at all (``before_engaged``: with a phase lead the jack's chamfer already
+  swings against the approaching plug); None without a stop;
 - ``max_judged_mm``: the largest amplitude the stop judged on the fixture's axis
   (trust >= 1 estimate or the certain lower bound), the margin to the 1.1 mm
   threshold for cases that must not stop.
@@ -68,9 +70,10 @@ def run_case(executor, amplitude_mm: float, freq: float, phase: float | None) ->
 
     stop_p = periods(s["stop_s"], start)
     latch_p = periods(s["latch_s"], start)
+    before_engaged = s["stop_s"] is not None and engaged is None
     in_time = None
     if stop_p is not None:
-        in_time = bool(stop_p <= 1.0 and (latch_p is None or stop_p < latch_p))
+        in_time = before_engaged or bool(stop_p <= 1.0 and (latch_p is None or stop_p < latch_p))
     return {
         "amplitude_mm": amplitude_mm,
         "frequency_hz": freq,
@@ -80,6 +83,7 @@ def run_case(executor, amplitude_mm: float, freq: float, phase: float | None) ->
         "stop_periods_from_slide": periods(s["stop_s"], None if onset is None else float(onset)),
         "latch_periods": latch_p,
         "in_time": in_time,
+        "before_engaged": before_engaged,
         "stop_too_late": bool(s["stop_too_late"]),
         "max_judged_mm": round(judged_max * 1e3, 4),
     }

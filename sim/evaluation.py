@@ -50,14 +50,36 @@ Whatever the trust, half the largest swing seen since the last extreme is a
 certain lower bound of the amplitude (``amplitude_floor``), so a growing or
 first vibration is judged mid-swing.
 
-The swings ride on the plug, which sits in the jack with 0.2 mm clearance per
-side but is held against one wall by the expected force, so it moves with the
-fixture to within about 0.1 mm from 0.2 to 5 Hz (after the latch it is
-locked in and reads up to 15% less at 4-5 Hz). The safety stop acts on
-trust >= 1 estimates, and on the floor, above
+The swings ride on the plug, which has play in the jack (0.2 mm clearance per
+side, and a little tilt): from 0.2 to 1 Hz the expected force holds it against
+one wall and it moves with the fixture to within about 0.1 mm; from 2 to 5 Hz
+each wall's impact launches it and it floats near the swing's peaks, so its
+extremes miss the jack's by up to the play (a 1.2 mm vibration at 3 Hz shows a
+first half swing of 1.05 mm, 1.0 mm at 4 Hz reads up to 1.09 mm).
+
+So a second estimate uses only the samples taken while the plug touches a side
+wall (``fit_force`` along the axis, its sign naming the wall): there the plug
+sits at the jack's position plus that wall's fixed gap. A sinusoid with one
+free offset per wall is fitted to those samples (one point per wall and tick,
+forgetting older ones over ``fit_memory`` periods, at least ``fit_memory_min``
+s) over a frequency grid of ``fit_min_hz``-``fit_max_hz``
+(:mod:`sim._contact_kernel`); the gaps need not be known. It needs wall contacts
+on both sides (``fit_points`` points in all: at 2-5 Hz the bursts of two to
+three strokes, about 0.5-1 period), a residual below ``fit_rms``, a best
+frequency inside the grid, and an amplitude no larger than half the deviation's
+swing over the last period plus ``clearance``. Its amplitude minus ``fit_k``
+standard deviations (the residual floored at ``fit_sigma``) raises
+``amplitude_floor``. Measured over 0.2-5 Hz and seven onset phases
+(``scripts/stop_table.py``), the fitted amplitude is within about +-0.05 mm of
+the jack's at 2-5 Hz once trusted; its bound reaches 1.08 mm at most for 1.0 mm.
+When the play shifts within the first period (right after engagement, at 2-3
+Hz, the gaps change by up to 0.1 mm as the plug goes deeper) the residual
+stays high and the fit is not trusted.
+
+The safety stop acts on trust >= 1 estimates, and on the floor, above
 ``amplitude_limit + amplitude_margin / 2``: the resolution band is
 ``[amplitude_limit, amplitude_limit + amplitude_margin]`` (1.0-1.2 mm by
-default): never a stop at or below 1.0 mm, always at or above 1.2 mm.
+default): never a stop at or below 1.0 mm, a stop at or above 1.2 mm.
 
 Forces are the environment's force on the plug [N], base frame.
 """
@@ -70,6 +92,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim._admittance_kernel import assess_core, push_window
+from sim._contact_kernel import ContactFit, fold_step
 from sim._swing_kernel import N_STATE, fold_deviation, reset_extremes, swing_estimate, swing_tick
 from sim.errors import InvalidParameter
 
@@ -109,6 +132,19 @@ class EvaluationConfig:
         contact_force: |F| [N] that shows the plug touches something; the swing
             tracker runs only within ``contact_hold`` s of such a sample (in free
             motion the deviation is the arm's own tracking error, not the fixture's).
+        clearance: the jack's designed clearance per side [m]: the plug's swing may fall
+            short of the jack's by about this (the contact fit's sanity check).
+        fit_force: |F| along a lateral axis [N] above which a deviation sample counts
+            as the plug touching a wall (the contact fit, :mod:`sim._contact_kernel`).
+        fit_min_hz: lowest frequency of the contact fit's grid [Hz] (an edge of the
+            grid is never trusted, so the fit serves from just above it).
+        fit_max_hz: highest frequency of the grid [Hz].
+        fit_memory: the fit's forgetting time in periods of each grid frequency,
+        fit_memory_min: and at least this long [s].
+        fit_points: smallest forgetting-weighted number of wall points to fit.
+        fit_rms: largest residual [m] of a trusted fit.
+        fit_sigma: floor of the residual [m] that scales its amplitude's uncertainty.
+        fit_k: the fit's lower bound is its amplitude minus this many standard deviations.
     """
 
     band_min: tuple[float, float, float] = (0.15, 0.15, 1.0)
@@ -131,6 +167,16 @@ class EvaluationConfig:
     regular: float = 0.35
     contact_force: float = 0.05
     contact_hold: float = 1.0
+    clearance: float = 0.0002
+    fit_force: float = 0.3
+    fit_min_hz: float = 1.2
+    fit_max_hz: float = 6.0
+    fit_memory: float = 1.0
+    fit_memory_min: float = 0.4
+    fit_points: float = 6.0
+    fit_rms: float = 0.00004
+    fit_sigma: float = 0.00003
+    fit_k: float = 2.0
 
     @property
     def amplitude_threshold(self) -> float:
@@ -160,10 +206,22 @@ class EvaluationConfig:
             "regular": (self.regular, 0.0, 1.0),
             "contact_force": (self.contact_force, 0.0, 50.0),
             "contact_hold": (self.contact_hold, 0.0, 10.0),
+            "clearance": (self.clearance, 0.0, 0.005),
+            "fit_force": (self.fit_force, 0.0, 50.0),
+            "fit_min_hz": (self.fit_min_hz, 0.05, 20.0),
+            "fit_max_hz": (self.fit_max_hz, 0.1, 50.0),
+            "fit_memory": (self.fit_memory, 0.1, 10.0),
+            "fit_memory_min": (self.fit_memory_min, 0.0, 10.0),
+            "fit_points": (self.fit_points, 4.0, 1000.0),
+            "fit_rms": (self.fit_rms, 0.0, 0.005),
+            "fit_sigma": (self.fit_sigma, 0.0, 0.005),
+            "fit_k": (self.fit_k, 0.0, 10.0),
         }
         for name, (v, lo, hi) in checks.items():
             if not (isinstance(v, int | float) and math.isfinite(v) and lo <= v <= hi):
                 raise InvalidParameter(f"{name} must be within [{lo:g}, {hi:g}], got {v}")
+        if self.fit_max_hz < 2.0 * self.fit_min_hz:
+            raise InvalidParameter("fit_max_hz must be at least twice fit_min_hz")
         if self.window > self.history:
             raise InvalidParameter("window must not be longer than history")
         if not 1 <= self.vibration_changes <= 100:
@@ -227,14 +285,27 @@ class ForceStateEvaluator:
         self._swing = np.zeros((3, N_STATE))
         self._base_alpha = 1.0 - math.exp(-config.period / 0.5)
         self._t_contact = -math.inf
+        self.fit = ContactFit(
+            min_hz=config.fit_min_hz,
+            max_hz=config.fit_max_hz,
+            memory=config.fit_memory,
+            memory_min=config.fit_memory_min,
+            period=config.period,
+        )
+        #: per-tick sums of the deviation in contact with either wall (sim._contact_kernel)
+        self.contacts = self.fit.contacts
 
     def push(self, force: np.ndarray) -> None:
         """Add one control-rate force sample (3,) [N] (compiled; about a microsecond)."""
         push_window(self._forces, self._ring, force, self._peak)
 
     def fold(self, tcp: np.ndarray, x_ref: np.ndarray, t: float) -> None:
-        """Add one control-rate TCP position and its reference (3,) [m] at ``t`` [s]."""
-        fold_deviation(tcp, x_ref, t, self.extremes, self.lateral)
+        """Add one control-rate TCP position and its reference (3,) [m] at ``t`` [s],
+        with the force last pushed (the contact fit's wall samples)."""
+        last = self._forces[(int(self._ring[0]) - 1) % self._w]
+        fold_step(
+            tcp, x_ref, last, t, self.extremes, self.contacts, self.lateral, self.config.fit_force
+        )
 
     def take_tick_peak(self) -> float:
         """Largest |F| [N] among the control-rate samples since the last call."""
@@ -299,6 +370,15 @@ class ForceStateEvaluator:
             self._base_alpha,
             t - self._t_contact <= cfg.contact_hold,
         )
+        fit_lower = self.fit.tick(
+            ext,
+            self.lateral,
+            points=cfg.fit_points,
+            rms=cfg.fit_rms,
+            sigma=cfg.fit_sigma,
+            k=cfg.fit_k,
+            clearance=cfg.clearance,
+        )
         reset_extremes(ext)
         amp, freq = np.empty(3), np.empty(3)
         trust = np.empty(3, dtype=np.int64)
@@ -318,6 +398,7 @@ class ForceStateEvaluator:
             reversed_,
         )
         axis_class[reversed_] = VIBRATION
+        np.maximum(lower, fit_lower, out=lower)
         quiet = axis_class != VIBRATION
         amp[quiet], freq[quiet], trust[quiet], lower[quiet] = 0.0, 0.0, 0, 0.0
         return Assessment(

@@ -27,7 +27,7 @@ from typing import Protocol
 import numpy as np
 
 from sim._admittance_kernel import contact_force
-from sim._swing_kernel import fold_deviation
+from sim._contact_kernel import fold_step
 from sim.admittance import Admittance
 from sim.cell import Cell, CellState
 from sim.disturbance import Disturbance
@@ -205,6 +205,7 @@ class RunSession:
         tcp = self.cell.data.site_xpos[self.cell.tcp_site]
         adm, push = self.adm, self.evaluator.push
         ext, lateral, dt = self.evaluator.extremes, self.evaluator.lateral, self.dt
+        walls, fit_force = self.evaluator.contacts, self.cfg.evaluation.fit_force
         use_adm = self.cfg.use_admittance
 
         def control() -> None:
@@ -216,7 +217,7 @@ class RunSession:
                 cmd[:] = rows[i]
                 np.negative(fexp[i], out=ff)
             push(force)
-            fold_deviation(tcp, rows[i], k[0] * dt, ext, lateral)
+            fold_step(tcp, rows[i], force, k[0] * dt, ext, walls, lateral, fit_force)
             k[0] += 1
 
         return control
