@@ -137,7 +137,9 @@ class EvaluationConfig:
         fit_force: |F| along a lateral axis [N] above which a deviation sample counts
             as the plug touching a wall (the contact fit, :mod:`sim._contact_kernel`).
         fit_min_hz: lowest frequency of the contact fit's grid [Hz] (an edge of the
-            grid is never trusted, so the fit serves from just above it).
+            grid is never trusted, so the fit serves from just above it: from about
+            2 Hz, where the plug floats between the walls; below it the expected force
+            holds the plug on one wall and a fit at 1.5 Hz read 1.0 mm as 1.11 mm).
         fit_max_hz: highest frequency of the grid [Hz].
         fit_memory: the fit's forgetting time in periods of each grid frequency,
         fit_memory_min: and at least this long [s].
@@ -169,7 +171,7 @@ class EvaluationConfig:
     contact_hold: float = 1.0
     clearance: float = 0.0002
     fit_force: float = 0.3
-    fit_min_hz: float = 1.2
+    fit_min_hz: float = 1.8
     fit_max_hz: float = 6.0
     fit_memory: float = 1.0
     fit_memory_min: float = 0.4
