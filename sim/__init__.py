@@ -22,7 +22,7 @@ from sim.errors import InvalidParameter as InvalidParameter
 from sim.errors import RecorderError as RecorderError
 from sim.errors import SimError as SimError
 from sim.errors import UnsafeReference as UnsafeReference
-from sim.evaluation import EvaluationConfig as EvaluationConfig
+from sim.evaluation_config import EvaluationConfig as EvaluationConfig
 from sim.execution import ExecutionConfig as ExecutionConfig
 from sim.execution import ExecutionResult as ExecutionResult
 from sim.execution import Executor as Executor

@@ -8,7 +8,7 @@ from typing import Literal
 
 from sim.admittance import AdmittanceConfig
 from sim.errors import InvalidParameter
-from sim.evaluation import EvaluationConfig
+from sim.evaluation_config import EvaluationConfig
 from sim.run_record import RunRecord
 
 Outcome = Literal["success", "failed", "stopped"]

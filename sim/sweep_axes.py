@@ -39,7 +39,7 @@ class CaseSetup:
         admittance: keyword arguments that replace fields of the
             :class:`~sim.admittance.AdmittanceConfig`.
         evaluation: keyword arguments that replace fields of the
-            :class:`~sim.evaluation.EvaluationConfig`.
+            :class:`~sim.evaluation_config.EvaluationConfig`.
         use_admittance: False runs impedance only.
         fixture: keyword arguments of :class:`~sim.fixture.FixturePose` (``x``, ``y``
             [m], ``yaw`` [rad]: offsets from the default pose); missing keys are 0.

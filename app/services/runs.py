@@ -27,7 +27,7 @@ from app.services.models import dry_run_summary, load_model
 from app.services.workers import run_task
 from sim.disturbance import Disturbance
 from sim.errors import UnsafeReference
-from sim.evaluation import EvaluationConfig
+from sim.evaluation_config import EvaluationConfig
 from sim.execution import ExecutionConfig, ExecutionResult
 from sim.fixture import FixturePose
 from sim.generalise import reference_for_cell

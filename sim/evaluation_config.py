@@ -1,0 +1,141 @@
+"""Parameters of the force-state evaluation (:mod:`sim.evaluation` says how they are used)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.errors import InvalidParameter
+
+__all__ = ["EvaluationConfig"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class EvaluationConfig:
+    """Parameters of the force-state evaluation.
+
+    Attributes:
+        band_min: (3,) smallest band half-width per axis [N].
+        band_sigma: band half-width in standard deviations of the expected force.
+        window: sliding window for the mean force [s].
+        history: span over which H counts state changes [s].
+        period: evaluation tick [s].
+        vibration_changes: H at or above which swings count as vibration.
+        translation_hold: how long a one-sided state must last to be translation [s].
+        amplitude_limit: vibration amplitude at or below which a run never stops [m]
+            (paper: 1 mm).
+        amplitude_margin: width of the resolution band above the limit [m]: at or above
+            ``amplitude_limit + amplitude_margin`` a run always stops; the estimate's
+            threshold is the band's middle. The default is the jack's clearance (0.2 mm).
+        force_limit: force magnitude that stops the run [N].
+        reversal: smallest retreat from an extreme that confirms a reversal [m].
+        reversal_fraction: the retreat must also be this fraction of the swing.
+        settle: a motion that makes no new extreme for this long without reversing
+            has settled (a shift) [s].
+        slow_rise: rise time from which a first excursion is judged from the reference [s].
+        swing_min: a reversal with at least this swing (peak to peak) is a vibration [m].
+        small_swing: smaller swings count as vibration when regular, from this size [m].
+        regular: relative tolerance for two swings (and half periods) to agree.
+        contact_force: |F| [N] that shows the plug touches something; the swing
+            tracker runs only within ``contact_hold`` s of such a sample (in free
+            motion the deviation is the arm's own tracking error, not the fixture's).
+        clearance: the jack's designed clearance per side [m]: the plug's swing may fall
+            short of the jack's by about this (the contact fit's sanity check).
+        fit_force: |F| along a lateral axis [N] above which a deviation sample counts
+            as the plug touching a wall (the contact fit, :mod:`sim._contact_kernel`).
+        fit_min_hz: lowest frequency of the contact fit's grid [Hz] (an edge of the
+            grid is never trusted, so the fit serves from just above it: from about
+            2 Hz, where the plug floats between the walls; below it the expected force
+            holds the plug on one wall and a fit at 1.5 Hz read 1.0 mm as 1.11 mm).
+        fit_max_hz: highest frequency of the grid [Hz].
+        fit_memory: the fit's forgetting time in periods of each grid frequency,
+        fit_memory_min: and at least this long [s].
+        fit_points: smallest forgetting-weighted number of wall points to fit.
+        fit_rms: largest residual [m] of a trusted fit.
+        fit_sigma: floor of the residual [m] that scales its amplitude's uncertainty.
+        fit_k: the fit's lower bound is its amplitude minus this many standard deviations.
+    """
+
+    band_min: tuple[float, float, float] = (0.15, 0.15, 1.0)
+    band_sigma: float = 0.0
+    window: float = 0.05
+    history: float = 2.0
+    period: float = 0.01
+    vibration_changes: int = 3
+    min_state_time: float = 0.05
+    translation_hold: float = 0.3
+    amplitude_limit: float = 0.001
+    amplitude_margin: float = 0.0002
+    force_limit: float = 25.0
+    reversal: float = 0.00005
+    reversal_fraction: float = 0.5
+    settle: float = 1.5
+    slow_rise: float = 0.75
+    swing_min: float = 0.0003
+    small_swing: float = 0.00015
+    regular: float = 0.35
+    contact_force: float = 0.05
+    contact_hold: float = 1.0
+    clearance: float = 0.0002
+    fit_force: float = 0.3
+    fit_min_hz: float = 1.8
+    fit_max_hz: float = 6.0
+    fit_memory: float = 1.0
+    fit_memory_min: float = 0.4
+    fit_points: float = 6.0
+    fit_rms: float = 0.00004
+    fit_sigma: float = 0.00003
+    fit_k: float = 2.0
+
+    @property
+    def amplitude_threshold(self) -> float:
+        """Estimate [m] above which the run stops: the resolution band's middle."""
+        return self.amplitude_limit + 0.5 * self.amplitude_margin
+
+    def __post_init__(self) -> None:
+        b = np.asarray(self.band_min, dtype=np.float64)
+        if b.shape != (3,) or not np.all(np.isfinite(b)) or np.any(b <= 0) or np.any(b > 50):
+            raise InvalidParameter(f"band_min must be 3 values in (0, 50] N, got {self.band_min}")
+        checks = {
+            "band_sigma": (self.band_sigma, 0.0, 10.0),
+            "window": (self.window, 1e-3, 1.0),
+            "history": (self.history, 0.1, 10.0),
+            "period": (self.period, 1e-3, 0.1),
+            "translation_hold": (self.translation_hold, 0.0, 5.0),
+            "min_state_time": (self.min_state_time, 0.0, 1.0),
+            "amplitude_limit": (self.amplitude_limit, 1e-5, 0.01),
+            "amplitude_margin": (self.amplitude_margin, 0.0, 0.005),
+            "force_limit": (self.force_limit, 1.0, 200.0),
+            "reversal": (self.reversal, 1e-6, 0.002),
+            "reversal_fraction": (self.reversal_fraction, 0.0, 1.0),
+            "settle": (self.settle, 0.1, 10.0),
+            "slow_rise": (self.slow_rise, 0.05, 10.0),
+            "swing_min": (self.swing_min, 1e-5, 0.01),
+            "small_swing": (self.small_swing, 1e-6, 0.01),
+            "regular": (self.regular, 0.0, 1.0),
+            "contact_force": (self.contact_force, 0.0, 50.0),
+            "contact_hold": (self.contact_hold, 0.0, 10.0),
+            "clearance": (self.clearance, 0.0, 0.005),
+            "fit_force": (self.fit_force, 0.0, 50.0),
+            "fit_min_hz": (self.fit_min_hz, 0.05, 20.0),
+            "fit_max_hz": (self.fit_max_hz, 0.1, 50.0),
+            "fit_memory": (self.fit_memory, 0.1, 10.0),
+            "fit_memory_min": (self.fit_memory_min, 0.0, 10.0),
+            "fit_points": (self.fit_points, 4.0, 1000.0),
+            "fit_rms": (self.fit_rms, 0.0, 0.005),
+            "fit_sigma": (self.fit_sigma, 0.0, 0.005),
+            "fit_k": (self.fit_k, 0.0, 10.0),
+        }
+        for name, (v, lo, hi) in checks.items():
+            if not (isinstance(v, int | float) and math.isfinite(v) and lo <= v <= hi):
+                raise InvalidParameter(f"{name} must be within [{lo:g}, {hi:g}], got {v}")
+        if self.fit_max_hz < 2.0 * self.fit_min_hz:
+            raise InvalidParameter("fit_max_hz must be at least twice fit_min_hz")
+        if self.window > self.history:
+            raise InvalidParameter("window must not be longer than history")
+        if not 1 <= self.vibration_changes <= 100:
+            raise InvalidParameter(
+                f"vibration_changes must be within [1, 100], got {self.vibration_changes}"
+            )
