@@ -38,6 +38,8 @@ import math
 import numpy as np
 from numba import njit
 
+from sim._swing_kernel import fold_deviation
+
 #: Grid frequencies of the fit and ticks of deviation extremes kept for its swing check.
 NW = 40
 NR = 128
@@ -58,18 +60,11 @@ def fold_step(
     extremes ``ext`` (4, 3) (as :func:`sim._swing_kernel.fold_deviation`), and, where
     the contact force (3,) [N] along a lateral axis exceeds ``fit_force``, into that
     wall's sums ``acc`` at time ``t`` [s]."""
+    fold_deviation(tcp, x_ref, t, ext, lateral)
     for ax in range(3):
-        if not lateral[ax]:
-            continue
-        d = tcp[ax] - x_ref[ax]
-        if d > ext[0, ax]:
-            ext[0, ax] = d
-            ext[1, ax] = t
-        if d < ext[2, ax]:
-            ext[2, ax] = d
-            ext[3, ax] = t
         f = force[ax]
-        if f < -fit_force or f > fit_force:
+        if lateral[ax] and (f < -fit_force or f > fit_force):
+            d = tcp[ax] - x_ref[ax]
             w = 0 if f < 0.0 else 1
             acc[ax, w, 0] += 1.0
             acc[ax, w, 1] += t
