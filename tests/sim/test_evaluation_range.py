@@ -64,7 +64,7 @@ def test_1mm_vibration_never_stops(reference, freq):
 _LATE_3HZ = (
     "known miss: at 3 Hz the first swing of the plug inside the clearance reads about "
     "1.05 mm for 1.2 mm, and the wall-contact fit is not trusted in that first period "
-    "(the gaps shift as the plug goes deeper), so the stop comes after 1.26 periods "
+    "(the gaps shift as the plug goes deeper), so the stop comes after 1.14 periods "
     "(scripts/stop_table.py)"
 )
 
