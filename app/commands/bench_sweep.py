@@ -26,6 +26,10 @@ Figures (one JSON object):
         live_realtime_ratio_without_jobs: the same load just before (the machine's baseline).
     load_avg_1m: the machine's 1-minute load average before and after (the speed-ups
         need the cores to themselves: run it on a quiet machine).
+    machine_scaling: what the machine itself gives the same number of processes: the
+        wall time of one pure-Python loop over that of ``workers`` copies run at once,
+        times ``workers`` (2.0 on two free cores; a virtual machine whose cores share
+        a physical one reads less, and ``process_speedup`` cannot exceed it).
 """
 
 from __future__ import annotations
@@ -147,6 +151,27 @@ def _ratio(got: dict[str, Any]) -> float:
     return (last["sim_clock"] - first["sim_clock"]) / (last["wall"] - first["wall"])
 
 
+def _spin(n: int = 8_000_000) -> float:
+    """Seconds of a pure-Python loop (no memory traffic to speak of)."""
+    t0, acc = time.perf_counter(), 0
+    for i in range(n):
+        acc += i * i
+    return time.perf_counter() - t0
+
+
+def _machine_scaling(workers: int) -> float:
+    """``workers`` x one loop's time / the wall time of ``workers`` loops at once."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    one = min(_spin() for _ in range(2))
+    with ProcessPoolExecutor(workers) as pool:
+        list(pool.map(_spin, [1000] * workers))  # the workers are up before the timing
+        t0 = time.perf_counter()
+        list(pool.map(_spin, [8_000_000] * workers))
+        wall = time.perf_counter() - t0
+    return workers * one / wall
+
+
 def measure(cases: int = 200, start_s: float = 0.0, live: bool = True) -> dict[str, Any]:
     from app.services.worker_tasks import sweep_model
     from app.services.workers import default_workers
@@ -187,6 +212,7 @@ def measure(cases: int = 200, start_s: float = 0.0, live: bool = True) -> dict[s
         out["live_realtime_ratio_without_jobs"] = round(res["idle_ratio"], 4)
         out["live_cases_done"] = res["cases_done"]
     # Other work on the machine slows the workers' simulation (not the overhead): say how busy.
+    out["machine_scaling"] = round(_machine_scaling(workers), 2)
     out["load_avg_1m"] = {"before": round(load_before, 2), "after": round(os.getloadavg()[0], 2)}
     out["goals"] = GOALS
     return out
