@@ -54,6 +54,23 @@ def _near(mask: np.ndarray, uv: np.ndarray, radius: float) -> int:
     return int((np.hypot(xs - uv[0], ys - uv[1]) <= radius).sum())
 
 
+def _dark(a: np.ndarray) -> np.ndarray:
+    return a.max(axis=-1) < 60
+
+
+def _jack_in_view(page: Any, artifacts: Path, name: str, uv: np.ndarray) -> np.ndarray:
+    """A screenshot with the jack's black top (> 20 dark pixels within 12 px of ``uv``),
+    taken again for up to 15 s: the browser reports its camera before software WebGL
+    has drawn the frame, and on a loaded machine that frame can take seconds."""
+    deadline = time.monotonic() + 15.0
+    while True:
+        a = _pixels(page, artifacts, f"camera-{name}")
+        if _near(_dark(a), uv, 12) > 20:
+            return a
+        assert time.monotonic() < deadline, f"{name}: no black jack at {uv.round()}"
+        time.sleep(1.0)
+
+
 def test_each_camera_preset_frames_its_part_of_the_cell(
     studio: Studio, new_page: Any, artifacts: Path, home: dict[str, Any]
 ) -> None:
@@ -61,15 +78,13 @@ def test_each_camera_preset_frames_its_part_of_the_cell(
     tcp = np.array(home["tcp_position"])
     mouth = tcp - [0.0, 0.0, 0.06]
     top = mouth + [0.0, 0.0, 0.002]  # the jack's black top face around the opening
-    dark = lambda a: a.max(axis=-1) < 60  # noqa: E731
     for label, name in (("Overview", "overview"), ("Jack close-up", "jack")):
         p = preset(name, mouth, tcp)
         _camera(page, label, name, p.look_at)
-        a = _pixels(page, artifacts, f"camera-{name}")
         cam = Pinhole(p.look_at, p.position, p.fov_deg)
         uv = cam.project(top)
         assert 0 < uv[0] < W and 0 < uv[1] < H
-        assert _near(dark(a), uv, 12) > 20, f"{name}: no black jack at {uv.round()}"
+        a = _jack_in_view(page, artifacts, name, uv)
         across = 0.01 * cam.r  # 20 mm across the view at the jack
         wide = np.linalg.norm(cam.project(mouth + across) - cam.project(mouth - across))
         if name == "overview":  # the whole cell: the arm's base and the jack at once
@@ -83,9 +98,7 @@ def test_each_camera_preset_frames_its_part_of_the_cell(
     # Follow: the camera goes with the plug when it moves.
     p = preset("follow", mouth, tcp)
     _camera(page, "Follow plug", "follow", p.look_at)
-    a = _pixels(page, artifacts, "camera-follow")
-    uv = Pinhole(p.look_at, p.position, p.fov_deg).project(top)
-    assert _near(dark(a), uv, 12) > 20, "follow: the jack below the plug is not in view"
+    _jack_in_view(page, artifacts, "follow", Pinhole(p.look_at, p.position, p.fov_deg).project(top))
     studio.http.post("/api/teach/grab")
     studio.http.post("/api/teach/move", json={"handle": (tcp + [0.0, 0.02, 0.02]).tolist()})
     studio.http.post("/api/teach/release")
