@@ -42,7 +42,7 @@ _PROGRESS_PERIOD_S = 0.25
 _local = threading.local()
 _refs: OrderedDict[tuple[str, Any], Any] = OrderedDict()
 _models: OrderedDict[str, Any] = OrderedDict()
-_refs_lock = threading.Lock()
+_kept_lock = threading.Lock()
 
 
 def cell() -> Any:
@@ -92,21 +92,31 @@ def sweep_model(model: Any) -> SweepModel:
     return SweepModel(key=h.hexdigest()[:16], arrays=arrays, metadata=metadata)
 
 
+def _kept(kept: OrderedDict[Any, Any], key: Any, keep: int, make: Callable[[], Any]) -> Any:
+    """``kept[key]``, made by ``make()`` (outside the lock) the first time; ``kept`` holds
+    the ``keep`` most recently used."""
+    with _kept_lock:
+        if key in kept:
+            kept.move_to_end(key)
+            return kept[key]
+    value = make()
+    with _kept_lock:
+        kept[key] = value
+        while len(kept) > keep:
+            kept.popitem(last=False)
+    return value
+
+
 def _learned(model: SweepModel) -> Any:
     """The learned model of ``model``, rebuilt once per key."""
     from learning import LearnedModel
 
-    key = model.key
-    with _refs_lock:
-        if key in _models:
-            _models.move_to_end(key)
-            return _models[key]
-    learned = LearnedModel.from_arrays(model.arrays, model.metadata)
-    with _refs_lock:
-        _models[key] = learned
-        while len(_models) > _KEEP_MODELS:
-            _models.popitem(last=False)
-    return learned
+    return _kept(
+        _models,
+        model.key,
+        _KEEP_MODELS,
+        lambda: LearnedModel.from_arrays(model.arrays, model.metadata),
+    )
 
 
 def reference_at(model: SweepModel) -> Callable[[Any], Any]:
@@ -121,16 +131,7 @@ def reference_at(model: SweepModel) -> Callable[[Any], Any]:
         pose = c.fixture_pose
         # A plain model's reference does not depend on the jack: one for every pose.
         ref_key = (key, (pose.x, pose.y, pose.yaw) if learned.frame_names else None)
-        with _refs_lock:
-            if ref_key in _refs:
-                _refs.move_to_end(ref_key)
-                return _refs[ref_key]
-        ref = reference_for_cell(learned, c)
-        with _refs_lock:
-            _refs[ref_key] = ref
-            while len(_refs) > _KEEP_REFERENCES:
-                _refs.popitem(last=False)
-        return ref
+        return _kept(_refs, ref_key, _KEEP_REFERENCES, lambda: reference_for_cell(learned, c))
 
     return at
 
