@@ -39,7 +39,6 @@ import contextlib
 import os
 import tempfile
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -65,22 +64,6 @@ def _design(cases: int, start_s: float) -> dict[str, Any]:
     }
 
 
-@contextlib.contextmanager
-def _running_cluster(workers: int) -> Iterator[None]:
-    """A local Ray cluster started before the timed part and stopped after it (what a
-    sweep joining a running cluster with ``--ray-address`` sees)."""
-    import ray
-
-    from app.services.sweep_ray import wait_stopped
-
-    wait_stopped()  # the local Ray of the cold run stops in the background
-    ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
-    try:
-        yield
-    finally:
-        ray.shutdown()
-
-
 def _backends(model: Any, design: Any, workers: int) -> dict[str, Any]:
     from app.services import sweep_ray
     from app.services.sweep_backends import run_cases
@@ -97,7 +80,9 @@ def _backends(model: Any, design: Any, workers: int) -> dict[str, Any]:
             compute.append(done.compute_s)
 
         joined = backend == "ray_joined"
-        with _running_cluster(workers) if joined else contextlib.nullcontext():
+        # joined: a cluster started before the timed part and stopped after it, what a
+        # sweep joining a running one with --ray-address sees
+        with sweep_ray.local_cluster(workers) if joined else contextlib.nullcontext():
             t0 = time.perf_counter()
             rows = run_cases(
                 "ray" if joined else backend,
@@ -211,8 +196,8 @@ def measure(cases: int = 200, start_s: float = 0.0, live: bool = True) -> dict[s
         out["live_realtime_ratio"] = round(res["ratio"], 4)
         out["live_realtime_ratio_without_jobs"] = round(res["idle_ratio"], 4)
         out["live_cases_done"] = res["cases_done"]
-    # Other work on the machine slows the workers' simulation (not the overhead): say how busy.
     out["machine_scaling"] = round(_machine_scaling(workers), 2)
+    # Other work on the machine slows the workers' simulation (not the overhead): say how busy.
     out["load_avg_1m"] = {"before": round(load_before, 2), "after": round(os.getloadavg()[0], 2)}
     out["goals"] = GOALS
     return out

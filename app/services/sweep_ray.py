@@ -17,11 +17,13 @@ the actors (running cases end at once).
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import logging
 import os
 import threading
 from collections import deque
+from collections.abc import Iterator
 from typing import Any
 
 from app.services.sweep_run import ATTEMPTS, CaseDone, SweepRun
@@ -29,7 +31,7 @@ from app.services.workers import TaskContext, default_workers
 from sim.errors import InvalidParameter
 from sim.sweep import Case, error_row
 
-__all__ = ["ADDRESS_ENV", "available", "run_ray", "wait_stopped"]
+__all__ = ["ADDRESS_ENV", "available", "local_cluster", "run_ray", "wait_stopped"]
 
 #: The environment variable naming the Ray cluster to join.
 ADDRESS_ENV = "LFD_STUDIO_RAY_ADDRESS"
@@ -38,6 +40,9 @@ _log = logging.getLogger(__name__)
 #: The thread stopping the local Ray of the last run (at most one).
 _stopping: list[threading.Thread] = []
 _stopping_lock = threading.Lock()
+#: How every Ray this module starts or joins logs: warnings only, workers' output not
+#: forwarded to the driver.
+_QUIET: dict[str, Any] = {"log_to_driver": False, "logging_level": logging.WARNING}
 
 
 def available() -> bool:
@@ -99,6 +104,27 @@ def _stop_in_background() -> None:
         _stopping.append(thread)
 
 
+def _start_local(num_cpus: int) -> None:
+    import ray
+
+    ray.init(num_cpus=num_cpus, include_dashboard=False, **_QUIET)
+
+
+@contextlib.contextmanager
+def local_cluster(num_cpus: int) -> Iterator[None]:
+    """A local Ray of ``num_cpus`` for the block, stopped after it; a sweep inside joins
+    it, as it would a running cluster (``ray_address``). Waits for an earlier run's
+    local Ray to stop first."""
+    import ray
+
+    wait_stopped()
+    _start_local(num_cpus)
+    try:
+        yield
+    finally:
+        ray.shutdown()
+
+
 def _connect(run: SweepRun) -> bool:
     """Join or start Ray; True when this call started it (and must shut it down)."""
     import ray
@@ -107,11 +133,10 @@ def _connect(run: SweepRun) -> bool:
     if ray.is_initialized():
         return False
     address = run.ray_address or os.environ.get(ADDRESS_ENV) or None
-    quiet: dict[str, Any] = {"log_to_driver": False, "logging_level": logging.WARNING}
     if address:
-        ray.init(address=address, **quiet)
+        ray.init(address=address, **_QUIET)
     else:
-        ray.init(num_cpus=run.workers or default_workers(), include_dashboard=False, **quiet)
+        _start_local(run.workers or default_workers())
     return True
 
 

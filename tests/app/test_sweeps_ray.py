@@ -30,12 +30,10 @@ NO_HANG_S = 240.0
 
 @pytest.fixture(scope="module")
 def local_ray():
-    from app.services.sweep_ray import wait_stopped
+    from app.services.sweep_ray import local_cluster
 
-    wait_stopped()  # a local Ray that an earlier test's sweep started may still be stopping
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
-    yield
-    ray.shutdown()
+    with local_cluster(2):  # waits for a local Ray an earlier test's sweep started
+        yield
 
 
 def _parent(pid: int) -> int:
