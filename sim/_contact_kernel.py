@@ -39,6 +39,7 @@ import numpy as np
 from numba import njit
 
 from sim._swing_kernel import fold_deviation
+from sim.evaluation_config import EvaluationConfig
 
 #: Grid frequencies of the fit and ticks of deviation extremes kept for its swing check.
 NW = 40
@@ -209,20 +210,20 @@ def contact_tick(
 
 
 class ContactFit:
-    """The fit's arrays for one evaluator, and its once-per-tick call.
+    """The fit's arrays for one evaluator, and its once-per-tick call, set up from the
+    ``fit_*`` fields (and ``clearance``, ``period``) of an
+    :class:`~sim.evaluation_config.EvaluationConfig`: a geometric grid of NW
+    frequencies from ``fit_min_hz`` to ``fit_max_hz``, forgetting over ``fit_memory``
+    periods (at least ``fit_memory_min`` s) per grid frequency, one point per tick."""
 
-    ``min_hz``-``max_hz``: the frequency grid [Hz] (NW points, geometric);
-    ``memory`` periods (at least ``memory_min`` s): the forgetting time per grid
-    frequency; ``period``: the evaluation tick [s]."""
-
-    def __init__(
-        self, *, min_hz: float, max_hz: float, memory: float, memory_min: float, period: float
-    ) -> None:
-        freqs = np.geomspace(min_hz, max_hz, NW)
+    def __init__(self, config: EvaluationConfig) -> None:
+        c = config
+        freqs = np.geomspace(c.fit_min_hz, c.fit_max_hz, NW)
         self.omega = 2.0 * math.pi * freqs
-        tau = np.maximum(np.maximum(memory / freqs, memory_min), period)
-        self.lam = np.exp(-period / tau)
-        self.period = period
+        tau = np.maximum(np.maximum(c.fit_memory / freqs, c.fit_memory_min), c.period)
+        self.lam = np.exp(-c.period / tau)
+        self.period = c.period
+        self._gates = (c.fit_points, c.fit_rms, c.fit_sigma, c.fit_k, c.clearance)
         #: (3, 2, 3) per-tick sums of the deviation in contact with either wall
         self.contacts = np.zeros((3, 2, 3))
         self.m = np.zeros((3, NW, 4, 4))
@@ -236,19 +237,11 @@ class ContactFit:
         self.frequency = np.zeros(3)
         self.lower = np.zeros(3)
 
-    def tick(
-        self,
-        ext: np.ndarray,
-        lateral: np.ndarray,
-        *,
-        points: float,
-        rms: float,
-        sigma: float,
-        k: float,
-        clearance: float,
-    ) -> np.ndarray:
-        """Advance one tick (:func:`contact_tick`); returns the lower bound (3,) [m]
-        (also kept with the trusted amplitude and frequency as attributes)."""
+    def tick(self, ext: np.ndarray, lateral: np.ndarray) -> np.ndarray:
+        """Advance one tick (:func:`contact_tick`) with the tick's extremes ``ext``; returns
+        the lower bound (3,) [m] (also kept with the trusted amplitude and frequency as
+        attributes)."""
+        points, rms, sigma, k, clearance = self._gates
         contact_tick(
             self.contacts,
             self.m,

@@ -71,7 +71,10 @@ swing over the last period plus ``clearance``. Its amplitude minus ``fit_k``
 standard deviations (the residual floored at ``fit_sigma``) raises
 ``amplitude_floor``. Measured over 0.2-5 Hz and seven onset phases
 (``scripts/stop_table.py``), the fitted amplitude is within about +-0.05 mm of
-the jack's at 2-5 Hz once trusted; its bound reaches 1.08 mm at most for 1.0 mm.
+the jack's at 2-5 Hz once trusted; with the grid from 1.8 Hz the judged estimate
+for 1.0 mm reaches 1.099 mm at most (2 Hz: the grid's low end is its weak part; from
+1.2 or 1.5 Hz the fit stopped 1.0 mm at 1.5 or 1.75 Hz, where the plug still rests on
+one wall).
 When the play shifts within the first period (right after engagement, at 2-3
 Hz, the gaps change by up to 0.1 mm as the plug goes deeper) the residual
 stays high and the fit is not trusted.
@@ -158,15 +161,9 @@ class ForceStateEvaluator:
         self._swing = np.zeros((3, N_STATE))
         self._base_alpha = 1.0 - math.exp(-config.period / 0.5)
         self._t_contact = -math.inf
-        self.fit = ContactFit(
-            min_hz=config.fit_min_hz,
-            max_hz=config.fit_max_hz,
-            memory=config.fit_memory,
-            memory_min=config.fit_memory_min,
-            period=config.period,
-        )
-        #: per-tick sums of the deviation in contact with either wall (sim._contact_kernel)
-        self.contacts = self.fit.contacts
+        #: the wall-contact fit; ``fit.contacts``: this tick's sums of the deviation in
+        #: contact with either wall (filled at the control rate by ``fold_step``)
+        self.fit = ContactFit(config)
 
     def push(self, force: np.ndarray) -> None:
         """Add one control-rate force sample (3,) [N] (compiled; about a microsecond)."""
@@ -176,9 +173,8 @@ class ForceStateEvaluator:
         """Add one control-rate TCP position and its reference (3,) [m] at ``t`` [s],
         with the force last pushed (the contact fit's wall samples)."""
         last = self._forces[(int(self._ring[0]) - 1) % self._w]
-        fold_step(
-            tcp, x_ref, last, t, self.extremes, self.contacts, self.lateral, self.config.fit_force
-        )
+        walls = self.fit.contacts
+        fold_step(tcp, x_ref, last, t, self.extremes, walls, self.lateral, self.config.fit_force)
 
     def take_tick_peak(self) -> float:
         """Largest |F| [N] among the control-rate samples since the last call."""
@@ -243,15 +239,7 @@ class ForceStateEvaluator:
             self._base_alpha,
             t - self._t_contact <= cfg.contact_hold,
         )
-        fit_lower = self.fit.tick(
-            ext,
-            self.lateral,
-            points=cfg.fit_points,
-            rms=cfg.fit_rms,
-            sigma=cfg.fit_sigma,
-            k=cfg.fit_k,
-            clearance=cfg.clearance,
-        )
+        fit_lower = self.fit.tick(ext, self.lateral)
         reset_extremes(ext)
         amp, freq = np.empty(3), np.empty(3)
         trust = np.empty(3, dtype=np.int64)

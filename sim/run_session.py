@@ -205,7 +205,7 @@ class RunSession:
         tcp = self.cell.data.site_xpos[self.cell.tcp_site]
         adm, push = self.adm, self.evaluator.push
         ext, lateral, dt = self.evaluator.extremes, self.evaluator.lateral, self.dt
-        walls, fit_force = self.evaluator.contacts, self.cfg.evaluation.fit_force
+        walls, fit_force = self.evaluator.fit.contacts, self.cfg.evaluation.fit_force
         use_adm = self.cfg.use_admittance
 
         def control() -> None:
