@@ -148,6 +148,20 @@ def _jack(key: str, scale: float) -> Callable[[CaseSetup, Any], None]:
     return apply
 
 
+def _jack_offset(key: str, description: str) -> Axis:
+    """The axis ``jack_<key>_mm``: the jack's offset along base ``key`` (x, y) [mm],
+    within the fixture's range."""
+    span = round(XY_RANGE * 1e3, 9)
+    return Axis(
+        name=f"jack_{key}_mm",
+        unit="mm",
+        low=-span,
+        high=span,
+        apply=_jack(key, 1e-3),
+        description=description,
+    )
+
+
 def _seed(setup: CaseSetup, value: Any) -> None:
     del setup, value  # applied by sim.sweep (the onset delay needs the design's seed)
 
@@ -231,23 +245,12 @@ AXES: dict[str, Axis] = {
             apply=_force_limit,
             description="the safety stop's force limit (default 25 N)",
         ),
-        Axis(
-            name="jack_x_mm",
-            unit="mm",
-            low=-round(XY_RANGE * 1e3, 9),
-            high=round(XY_RANGE * 1e3, 9),
-            apply=_jack("x", 1e-3),
-            description="jack offset along base X from its default pose (a task-parameterised "
-            "model moves with the jack; a plain one stays where it was taught)",
+        _jack_offset(
+            "x",
+            "jack offset along base X from its default pose (a task-parameterised model "
+            "moves with the jack; a plain one stays where it was taught)",
         ),
-        Axis(
-            name="jack_y_mm",
-            unit="mm",
-            low=-round(XY_RANGE * 1e3, 9),
-            high=round(XY_RANGE * 1e3, 9),
-            apply=_jack("y", 1e-3),
-            description="jack offset along base Y from its default pose",
-        ),
+        _jack_offset("y", "jack offset along base Y from its default pose"),
         Axis(
             name="jack_yaw_deg",
             unit="deg",
