@@ -75,7 +75,11 @@ def diagnostics(st: Core) -> dict[str, Any]:
         "sim": st.sim.stats(),
         "writer": {"errors": st.writer.errors, "last_error": st.writer.last_error},
         "store": st.store.counts(),
-        "scene": {"frames": st.scene.frames if st.scene else 0, "url": st.viser_url},
+        "scene": {
+            "frames": st.scene.frames if st.scene else 0,
+            "still": st.scene.still if st.scene else 0,
+            "url": st.viser_url,
+        },
         "jobs": [j.as_dict() for j in st.jobs.list()][-20:],
     }
 

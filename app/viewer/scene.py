@@ -13,15 +13,22 @@ dropped, never queued). ``update_time`` measures that push per frame in CPU
 time (the work, which holds the GIL), ``update_wall`` in wall time.
 Only the visual geoms are shown (mjviser hides geom groups 3-5, where the
 arm's collision meshes live; the sites are hidden too); ``lite`` turns off
-shadows and the environment map for software WebGL. The studio's own
+shadows and the environment map for software WebGL, draws the moving bodies at
+mjviser's reduced level of detail (about 1000 vertices a mesh) from any distance
+instead of beyond 2 m, and leaves out the fixed bodies' shadow-catching twins
+(:func:`_lite_meshes`): software WebGL had spent 0.3-0.45 s of CPU on each frame of
+the overview. The studio's own
 overlays, the haptic gizmo and the panel are added beside it by :mod:`app.viewer.view`.
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import threading
 import time
+from collections.abc import Iterator
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -55,6 +62,40 @@ def start_viser(host: str, port: int) -> viser.ViserServer:
     return viser.ViserServer(host=host, port=port, label="LfD Studio", verbose=False)
 
 
+#: A frame whose bodies all lie within this of the last pushed poses (metres, and
+#: rotation-matrix entries) is not pushed: an arm at rest sends nothing, and an idle
+#: browser draws nothing.
+STILL_TOL = 1e-6
+
+#: Camera distance [m] from which a lite view draws the reduced meshes (any real view).
+LITE_LOD_DISTANCE = 0.05
+
+
+@contextlib.contextmanager
+def _lite_meshes(server: viser.ViserServer) -> Iterator[None]:
+    """While open, the meshes mjviser adds are cheap for software WebGL: a batched mesh
+    with a reduced level of detail uses it from :data:`LITE_LOD_DISTANCE` on (mjviser
+    switches at 2 m), and a fixed mesh gets no shadow-catching twin (viser draws one,
+    blended over the whole mesh, for a fractional ``receive_shadow``; lite casts none)."""
+    scene = server.scene
+    add_batched, add_mesh = scene.add_batched_meshes_trimesh, scene.add_mesh_trimesh
+
+    def batched(*args: Any, lod: Any = "auto", **kwargs: Any) -> Any:
+        if isinstance(lod, tuple):
+            lod = tuple((LITE_LOD_DISTANCE, ratio) for _, ratio in lod)
+        return add_batched(*args, lod=lod, **kwargs)
+
+    def mesh(*args: Any, **kwargs: Any) -> Any:
+        return add_mesh(*args, **{**kwargs, "receive_shadow": False})
+
+    scene.add_batched_meshes_trimesh = batched  # type: ignore[method-assign]
+    scene.add_mesh_trimesh = mesh  # type: ignore[method-assign]
+    try:
+        yield
+    finally:
+        del scene.add_batched_meshes_trimesh, scene.add_mesh_trimesh  # the class's again
+
+
 class StudioScene:
     """The live cell in a viser server.
 
@@ -78,10 +119,11 @@ class StudioScene:
         self.server = server
         self.ghost = GhostArm(server, model)  # before mjviser: its frames parent the arm
         self._arm = self.ghost.mode
-        self._scene = ViserMujocoScene(server, model, num_envs=1)
-        self._scene.camera_tracking_enabled = False
-        self._scene.site_groups_visible = [False] * 6  # sites are markers, not parts
-        self._scene.rebuild_visual_handles()
+        with _lite_meshes(server) if lite else contextlib.nullcontext():
+            self._scene = ViserMujocoScene(server, model, num_envs=1)
+            self._scene.camera_tracking_enabled = False
+            self._scene.site_groups_visible = [False] * 6  # sites are markers, not parts
+            self._scene.rebuild_visual_handles()
         if lite:
             server.scene.configure_environment_map(None)
             server.scene.configure_default_lights(True, cast_shadow=False)
@@ -92,6 +134,8 @@ class StudioScene:
         self._stopping = False
         self.frames = 0
         self.dropped = 0
+        self.still = 0  # frames not pushed: no body had moved (:data:`STILL_TOL`)
+        self._shown: tuple[np.ndarray, np.ndarray] | None = None  # poses pushed last
         self.update_time = Timings()  # CPU time of one frame's push (this thread's own work)
         self.update_wall = Timings()  # wall time of the same, waits for the GIL included
         self._thread = threading.Thread(target=self._loop, name="lfd-scene", daemon=True)
@@ -129,16 +173,29 @@ class StudioScene:
                 self._pending = None
             d = self._data
             d.xpos[:], d.xmat[:], d.qpos[:], d.time = xpos, xmat, qpos, t
+            self.frames += 1
             t0, c0 = time.perf_counter(), time.thread_time()
             try:
                 self.ghost.set_mode(self._arm, d)
+                if not self._moved(xpos, xmat):
+                    self.still += 1
+                    continue
                 self._scene.update_from_mjdata(d)
                 self.ghost.update(d)
             except Exception:  # noqa: BLE001 - a view problem must not end the view
                 log.exception("scene update failed")
+            self._shown = (xpos, xmat)
             self.update_time.add(time.thread_time() - c0)
             self.update_wall.add(time.perf_counter() - t0)
-            self.frames += 1
+
+    def _moved(self, xpos: np.ndarray, xmat: np.ndarray) -> bool:
+        """Whether a body moved by more than :data:`STILL_TOL` since the last push."""
+        if self._shown is None:
+            return True
+        shown_pos, shown_mat = self._shown
+        return bool(
+            np.abs(xpos - shown_pos).max() > STILL_TOL or np.abs(xmat - shown_mat).max() > STILL_TOL
+        )
 
     def set_arm(self, mode: str) -> None:
         """Draw the arm ``mode``: "solid", "ghost" (translucent) or "hidden" (from the

@@ -124,9 +124,19 @@ def test_a_viser_client_receives_the_scene(inproc):
     # in a thread of its own: a browser test before this one in the same worker leaves
     # Playwright's event loop running in this thread
     with ThreadPoolExecutor(1) as pool:
-        count = pool.submit(lambda: asyncio.run(receive())).result()
+        listening = pool.submit(lambda: asyncio.run(receive()))
+        # the arm moves while the client listens (an arm at rest sends no poses)
+        assert client.post("/api/teach/reset").status_code == 200
+        assert client.post("/api/teach/grab", json={"handle": [0.0, 0.0, 0.0]}).json()["held"]
+        for k in range(1, 21):
+            client.post("/api/teach/move", json={"handle": [0.001 * k, 0.0, 0.0]})
+            time.sleep(0.05)
+        count = listening.result()
+    client.post("/api/teach/release")
+    client.post("/api/teach/reset")
     assert count >= 10  # the scene's geometry, then pose updates
     assert studio.scene.frames > frames_before
+    assert client.get("/api/diagnostics").json()["scene"]["still"] > 0  # at rest: not pushed
     push = client.get("/api/diagnostics").json()["sim"]["scene_push_ms"]
     assert push["count"] > 0
 
