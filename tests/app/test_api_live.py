@@ -136,7 +136,13 @@ def test_a_viser_client_receives_the_scene(inproc):
     client.post("/api/teach/reset")
     assert count >= 10  # the scene's geometry, then pose updates
     assert studio.scene.frames > frames_before
-    assert client.get("/api/diagnostics").json()["scene"]["still"] > 0  # at rest: not pushed
+    # once the arm is at rest again its frames are not pushed
+    still = client.get("/api/diagnostics").json()["scene"]["still"]
+    wait_for(
+        lambda: client.get("/api/diagnostics").json()["scene"]["still"],
+        lambda n: n > still + 30,
+        timeout=20,
+    )
     push = client.get("/api/diagnostics").json()["sim"]["scene_push_ms"]
     assert push["count"] > 0
 
