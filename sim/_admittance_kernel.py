@@ -27,6 +27,26 @@ def contact_force(ft: np.ndarray, xmat: np.ndarray, weight: np.ndarray, out: np.
 
 
 @njit(cache=True, nogil=True)
+def contact_wrench(
+    ft: np.ndarray,
+    xmat: np.ndarray,
+    weight: np.ndarray,
+    lever: np.ndarray,
+    force: np.ndarray,
+    torque: np.ndarray,
+) -> None:
+    """Force (3,) [N] and torque (3,) [N m] the environment exerts on the plug, base frame:
+    :func:`contact_force`, and the sensor torque ``ft[3:6]`` rotated and negated less the
+    weight's moment about the site (``lever``: site to the plug's centre of mass [m])."""
+    contact_force(ft, xmat, weight, force)
+    for i in range(3):
+        torque[i] = -(xmat[3 * i] * ft[3] + xmat[3 * i + 1] * ft[4] + xmat[3 * i + 2] * ft[5])
+    torque[0] -= lever[1] * weight[2] - lever[2] * weight[1]
+    torque[1] -= lever[2] * weight[0] - lever[0] * weight[2]
+    torque[2] -= lever[0] * weight[1] - lever[1] * weight[0]
+
+
+@njit(cache=True, nogil=True)
 def admittance_step(
     force: np.ndarray,
     pos: np.ndarray,

@@ -18,7 +18,7 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
-from sim._admittance_kernel import contact_force
+from sim._admittance_kernel import contact_wrench
 from sim.cell_state import CellConfig, CellState
 from sim.disturbance import Disturbance
 from sim.errors import InvalidParameter
@@ -267,14 +267,9 @@ class Cell:
         (and its moment) leaves the contact wrench.
         """
         d = self.data
-        force = np.empty(3)
-        contact_force(self._ft, d.site_xmat[self._ftsite], self._plug_weight, force)
-        _, torque = self.wrench_of(
-            d.site_xmat[self._ftsite].reshape(3, 3),
-            self._ft[:3],
-            self._ft[3:],
-            d.subtree_com[self._plug] - d.site_xpos[self._ftsite],
-        )
+        force, torque = np.empty(3), np.empty(3)
+        lever = d.subtree_com[self._plug] - d.site_xpos[self._ftsite]
+        contact_wrench(self._ft, d.site_xmat[self._ftsite], self._plug_weight, lever, force, torque)
         return force, torque
 
     def wrench_of(
