@@ -17,11 +17,12 @@ run: $(STAMP)
 	$(BIN)/lfd-studio serve
 
 # The soak (marked slow) measures real time, so it runs alone first; then everything
-# else runs on TEST_WORKERS workers, a whole module each, the longest modules first
+# else runs on TEST_WORKERS workers, a whole module each (the in-process app's modules
+# together), the longest modules first
 # (tests/conftest.py), printing the 15 slowest tests. One worker more than the cores:
 # the browser tests spend most of their time waiting on real-time runs.
 TEST_WORKERS ?= $(shell echo $$(( $$(nproc) + 1 )))
-XDIST := -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder
+XDIST := -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 
 test: $(STAMP)
 	bash scripts/ensure-chromium.sh

@@ -6,9 +6,10 @@ defaults (10 phases, 12 Gaussian components).
 
 The run order puts the longest modules first (:data:`LONGEST_FIRST`): ``make test``
 hands whole modules to its xdist workers in collection order
-(``--dist loadfile --no-loadscope-reorder``), so the long ones start at once and
-the many short ones fill the gaps at the end instead of one long module running
-alone while the other workers idle.
+(``--dist loadgroup --no-loadscope-reorder``, a module a group), so the long ones
+start at once and the many short ones fill the gaps at the end instead of one long
+module running alone while the other workers idle. The modules that use the
+in-process app (``inproc``) form one group, run by one worker.
 """
 
 from __future__ import annotations
@@ -38,16 +39,24 @@ LONGEST_FIRST = (
     "app/test_sweeps_pose.py",
 )
 _HERE = Path(__file__).resolve().parent
+#: The session-wide in-process app's fixture (``tests/app/conftest.py``).
+INPROC = "inproc"
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
 
-    def key(item: pytest.Item) -> int:
-        rel = Path(str(item.path)).resolve().relative_to(_HERE).as_posix()
-        return rank.get(rel, len(rank))
+    def rel(item: pytest.Item) -> str:
+        return Path(str(item.path)).resolve().relative_to(_HERE).as_posix()
 
-    items.sort(key=key)  # stable: the order within a module stays
+    items.sort(key=lambda item: rank.get(rel(item), len(rank)))  # stable within a module
+    # xdist's groups (``--dist loadgroup``): a module is one group, except that the
+    # modules using the in-process app share one, so one worker holds that app (a live
+    # cell, about 0.1 core while it idles) instead of each worker its own.
+    inproc = {rel(item) for item in items if INPROC in getattr(item, "fixturenames", ())}
+    for item in items:
+        name = rel(item)
+        item.add_marker(pytest.mark.xdist_group(INPROC if name in inproc else name))
 
 
 @pytest.fixture(scope="session")
