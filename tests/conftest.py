@@ -45,17 +45,16 @@ INPROC = "inproc"
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
-
-    def rel(item: pytest.Item) -> str:
-        return Path(str(item.path)).resolve().relative_to(_HERE).as_posix()
-
-    items.sort(key=lambda item: rank.get(rel(item), len(rank)))  # stable within a module
+    module = {
+        item.nodeid: Path(str(item.path)).resolve().relative_to(_HERE).as_posix() for item in items
+    }
+    items.sort(key=lambda item: rank.get(module[item.nodeid], len(rank)))  # stable
     # xdist's groups (``--dist loadgroup``): a module is one group, except that the
     # modules using the in-process app share one, so one worker holds that app (a live
     # cell, about 0.1 core while it idles) instead of each worker its own.
-    inproc = {rel(item) for item in items if INPROC in getattr(item, "fixturenames", ())}
+    inproc = {module[i.nodeid] for i in items if INPROC in getattr(i, "fixturenames", ())}
     for item in items:
-        name = rel(item)
+        name = module[item.nodeid]
         item.add_marker(pytest.mark.xdist_group(INPROC if name in inproc else name))
 
 
