@@ -16,18 +16,24 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(BIN)/lfd-studio serve
 
-# The soak (marked slow) measures real time, so it runs alone first; then everything
-# else runs on TEST_WORKERS workers, a whole module each (the in-process app's modules
-# together), the longest modules first
-# (tests/conftest.py), printing the 15 slowest tests. One worker more than the cores:
-# the browser tests spend most of their time waiting on real-time runs.
+# Two stages. First the soak (marked slow), which measures real time and leaves most
+# of the second core idle, with the in-process modules beside it (marked beside_soak:
+# no server, browser or worker pool; about as long on one core); the soak's output
+# follows theirs. Then everything else on TEST_WORKERS workers, a whole module each (the
+# in-process app's modules together), the longest modules first (tests/conftest.py),
+# printing the 15 slowest tests. One worker more than the cores: the browser tests
+# spend much of their time waiting on real-time runs.
 TEST_WORKERS ?= $(shell echo $$(( $$(nproc) + 1 )))
 XDIST := -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
+SOAK_LOG := .pytest-soak.log
 
 test: $(STAMP)
 	bash scripts/ensure-chromium.sh
-	$(BIN)/python -m pytest -q -m slow
-	$(BIN)/python -m pytest -q $(XDIST) -m "not slow" --durations=15
+	$(BIN)/python -m pytest -q -m slow -p no:cacheprovider > $(SOAK_LOG) 2>&1 & soak=$$!; \
+	$(BIN)/python -m pytest -q -m "beside_soak and not slow" --durations=5; beside=$$?; \
+	wait $$soak; rc=$$?; echo "--- the soak:"; cat $(SOAK_LOG); rm -f $(SOAK_LOG); \
+	test $$beside -eq 0 && test $$rc -eq 0
+	$(BIN)/python -m pytest -q $(XDIST) -m "not slow and not beside_soak" --durations=15
 
 # The quick loop: no soak, no browser.
 test-fast: $(STAMP)

@@ -21,6 +21,7 @@ import pytest
 #: Modules that run longest (wall seconds, measured alone on the 2-core machine), in
 #: the order they should start; every other module follows in collection order.
 LONGEST_FIRST = (
+    "app/test_hardening_soak.py",  # ~86 s (the first stage, beside BESIDE_SOAK)
     "e2e/test_viewer.py",  # ~130 s: Chromium, mostly waiting on real-time runs
     "e2e/test_pose.py",  # ~85 s
     "e2e/test_page.py",  # ~65 s
@@ -38,6 +39,10 @@ LONGEST_FIRST = (
     "app/test_sweeps_ray.py",  # ~27 s with Ray's start
     "app/test_sweeps_pose.py",
 )
+#: Folders and modules that run beside the soak (``make test``'s first stage): in-process
+#: work only (no server, browser or worker pool), about as long on one worker as the
+#: soak, which leaves most of the second core idle while it keeps real time.
+BESIDE_SOAK = ("learning/", "sim/", "arch/", "app/test_store.py", "app/test_sweeps_store.py")
 _HERE = Path(__file__).resolve().parent
 #: The session-wide in-process app's fixture (``tests/app/conftest.py``).
 INPROC = "inproc"
@@ -56,6 +61,8 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         name = module[item.nodeid]
         item.add_marker(pytest.mark.xdist_group(INPROC if name in inproc else name))
+        if name.startswith(BESIDE_SOAK):
+            item.add_marker(pytest.mark.beside_soak)
 
 
 @pytest.fixture(scope="session")

@@ -113,12 +113,55 @@ def browser() -> Iterator[Any]:
         b.close()
 
 
+#: Frames a second the 3-D view may draw in these tests. viser's client draws
+#: back to back while anything in the scene moves (and for 250 ms after each change),
+#: and one frame of the cell costs software WebGL 0.1-0.3 s of CPU whatever the
+#: window's size: uncapped, a page with a moving arm took 1.2-1.5 of the machine's two
+#: cores, 0.9 at 3 frames a second. The tests read the view in screenshots and
+#: through its panel; a few frames a second show every state they wait for.
+VIEW_FPS = 3
+
+
+def _frame_cap(viser_url: str, fps: float) -> str:
+    """An init script for the viser client's frames (the studio page's own are left
+    alone): ``requestAnimationFrame`` callbacks run together, at most ``fps`` times a
+    second."""
+    port = viser_url.rstrip("/").rsplit(":", 1)[1]
+    return f"""
+if (location.port === "{port}") {{
+  const raf = window.requestAnimationFrame.bind(window);
+  const gap = 1000 / {fps};
+  const queued = new Map();
+  let ids = 0, timer = null, last = -Infinity;
+  const flush = (t) => {{
+    timer = null;
+    last = performance.now();
+    const callbacks = [...queued.values()];
+    queued.clear();
+    for (const cb of callbacks) {{
+      try {{ cb(t); }} catch (e) {{ queueMicrotask(() => {{ throw e; }}); }}
+    }}
+  }};
+  window.requestAnimationFrame = (cb) => {{
+    const id = ++ids;
+    queued.set(id, cb);
+    if (timer === null) {{
+      timer = setTimeout(() => raf(flush), Math.max(0, last + gap - performance.now()));
+    }}
+    return id;
+  }};
+  window.cancelAnimationFrame = (id) => {{ queued.delete(id); }};
+}}"""
+
+
 @pytest.fixture
-def new_page(browser: Any) -> Iterator[Callable[..., Any]]:
+def new_page(browser: Any, studio: Studio) -> Iterator[Callable[..., Any]]:
     contexts: list[Any] = []
+    cap = _frame_cap(studio.viser_url, VIEW_FPS)
 
     def make(width: int = 1400, height: int = 900) -> Any:
         ctx = browser.new_context(viewport={"width": width, "height": height})
+        ctx.add_init_script(cap)
         ctx.set_default_timeout(60_000)
         contexts.append(ctx)
         return ctx.new_page()

@@ -157,6 +157,22 @@ def _wait_text(page: Any, pattern: str, timeout: float = 60.0) -> str:
         time.sleep(0.1)
 
 
+def _settled_text(page: Any, pattern: str, hold: float = 1.0, timeout: float = 30.0) -> str:
+    """The text matching ``pattern`` once it has stayed the same for ``hold`` s (the
+    panel's line follows the updates the browser sends, the last one a frame or two
+    after the mouse is released)."""
+    deadline = time.monotonic() + timeout
+    text = _wait_text(page, pattern)
+    since = time.monotonic()
+    while time.monotonic() - since < hold:
+        assert time.monotonic() < deadline, f"{pattern!r} kept changing for {timeout} s"
+        time.sleep(0.2)
+        now = _wait_text(page, pattern)
+        if now != text:
+            text, since = now, time.monotonic()
+    return text
+
+
 def _vec(text: str) -> np.ndarray:
     return np.array([float(v) for v in text.split(",")]) * 1e-3
 
@@ -198,8 +214,9 @@ def test_gizmo_drag_moves_target_by_scale_and_shows_force(
     drag_px = 30.0 * axis_px / np.linalg.norm(axis_px)
     _drag(page, start, drag_px)
 
-    line = _wait_text(page, r"drag: handle Δ .* moves")
+    _wait_text(page, r"drag: handle Δ .* moves")
     studio.wait(lambda: _state(studio), lambda s: not s["held"], timeout=20)
+    line = _settled_text(page, r"drag: handle Δ .* moves")  # the drag's last update
     m = _DELTA.search(line)
     assert m, line
     handle, target, scale = _vec(m.group(1)), _vec(m.group(2)), float(m.group(3))
