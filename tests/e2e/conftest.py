@@ -115,20 +115,28 @@ def browser() -> Iterator[Any]:
 
 #: Frames a second the 3-D view may draw in these tests. viser's client draws
 #: back to back while anything in the scene moves (and for 250 ms after each change),
-#: and one frame of the cell costs software WebGL 0.1-0.3 s of CPU whatever the
-#: window's size: uncapped, a page with a moving arm took 1.2-1.5 of the machine's two
-#: cores, 0.9 at 3 frames a second. The tests read the view in screenshots and
-#: through its panel; a few frames a second show every state they wait for.
+#: and one frame of the cell costs software WebGL 0.1-0.3 s of CPU: uncapped, a page
+#: with a moving arm took 1.2-1.5 of the machine's two cores, 0.76 at 3 frames a
+#: second. The tests read the view in screenshots and through its panel; a few frames
+#: a second show every state they wait for.
 VIEW_FPS = 3
+#: The client's idle frame (its render heartbeat, a safety net for changes that ask
+#: for no frame) comes every this many seconds here, not every second: at rest a page
+#: cost 0.22 cores, nearly all of it that frame. (viser's websocket retry shares the
+#: one-second interval: a reconnect here waits up to this long.)
+VIEW_HEARTBEAT_S = 3.0
 
 
-def _frame_cap(viser_url: str, fps: float) -> str:
+def _frame_cap(viser_url: str, fps: float, heartbeat_s: float) -> str:
     """An init script for the viser client's frames (the studio page's own are left
     alone): ``requestAnimationFrame`` callbacks run together, at most ``fps`` times a
-    second."""
+    second, and its one-second intervals run every ``heartbeat_s``."""
     port = viser_url.rstrip("/").rsplit(":", 1)[1]
     return f"""
 if (location.port === "{port}") {{
+  const every = window.setInterval.bind(window);
+  window.setInterval = (fn, ms, ...args) =>
+    every(fn, ms === 1000 ? {heartbeat_s * 1000:.0f} : ms, ...args);
   const raf = window.requestAnimationFrame.bind(window);
   const gap = 1000 / {fps};
   const queued = new Map();
@@ -157,7 +165,7 @@ if (location.port === "{port}") {{
 @pytest.fixture
 def new_page(browser: Any, studio: Studio) -> Iterator[Callable[..., Any]]:
     contexts: list[Any] = []
-    cap = _frame_cap(studio.viser_url, VIEW_FPS)
+    cap = _frame_cap(studio.viser_url, VIEW_FPS, VIEW_HEARTBEAT_S)
 
     def make(width: int = 1400, height: int = 900) -> Any:
         ctx = browser.new_context(viewport={"width": width, "height": height})
