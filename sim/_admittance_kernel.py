@@ -47,6 +47,21 @@ def contact_wrench(
 
 
 @njit(cache=True, nogil=True)
+def contact_wrenches(
+    ft: np.ndarray,
+    xmat: np.ndarray,
+    weight: np.ndarray,
+    lever: np.ndarray,
+    force: np.ndarray,
+    torque: np.ndarray,
+) -> None:
+    """:func:`contact_wrench` for each row: ``ft`` (n, 6), ``xmat`` (n, 9), ``lever``
+    (n, 3) into ``force`` and ``torque`` (n, 3)."""
+    for k in range(ft.shape[0]):
+        contact_wrench(ft[k], xmat[k], weight, lever[k], force[k], torque[k])
+
+
+@njit(cache=True, nogil=True)
 def admittance_step(
     force: np.ndarray,
     pos: np.ndarray,

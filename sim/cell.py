@@ -18,7 +18,7 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
-from sim._admittance_kernel import contact_wrench
+from sim._admittance_kernel import contact_wrench, contact_wrenches
 from sim.cell_state import CellConfig, CellState
 from sim.disturbance import Disturbance
 from sim.errors import InvalidParameter
@@ -275,14 +275,17 @@ class Cell:
     def wrench_of(
         self, r_site: np.ndarray, f_site: np.ndarray, t_site: np.ndarray, lever: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        """The contact wrench of :meth:`wrench` from raw readings, vectorised: site
-        rotations (..., 3, 3), sensor force and torque in the site frame (..., 3) [N, N m]
-        and the lever from the site to the plug's centre of mass (..., 3) [m]. The
-        recorder converts whole chunks with it."""
-        w = self._plug_weight
-        force = -np.einsum("...ij,...j->...i", r_site, f_site) - w
-        torque = -np.einsum("...ij,...j->...i", r_site, t_site) - np.cross(lever, w)
-        return force, torque
+        """The contact wrench of :meth:`wrench` from raw readings, row by row through the
+        same kernel: site rotations (..., 3, 3), sensor force and torque in the site
+        frame (..., 3) [N, N m] and the lever from the site to the plug's centre of mass
+        (..., 3) [m]. The recorder converts whole chunks with it."""
+        shape = np.shape(f_site)
+        ft = np.concatenate([np.reshape(f_site, (-1, 3)), np.reshape(t_site, (-1, 3))], axis=1)
+        xmat = np.ascontiguousarray(np.reshape(r_site, (-1, 9)), dtype=np.float64)
+        arm = np.ascontiguousarray(np.reshape(lever, (-1, 3)), dtype=np.float64)
+        force, torque = np.empty((len(ft), 3)), np.empty((len(ft), 3))
+        contact_wrenches(ft.astype(np.float64), xmat, self._plug_weight, arm, force, torque)
+        return force.reshape(shape), torque.reshape(shape)
 
     def force_sources(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Live views for compiled outer loops: the filtered site-frame sensor
