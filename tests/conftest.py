@@ -21,7 +21,6 @@ import pytest
 #: Modules that run longest (wall seconds, measured alone on the 2-core machine), in
 #: the order they should start; every other module follows in collection order.
 LONGEST_FIRST = (
-    "app/test_hardening_soak.py",  # ~86 s (the first stage, beside BESIDE_SOAK)
     "e2e/test_viewer.py",  # ~130 s: Chromium, mostly waiting on real-time runs
     "e2e/test_pose.py",  # ~85 s
     "e2e/test_page.py",  # ~65 s

@@ -122,8 +122,9 @@ def browser() -> Iterator[Any]:
 VIEW_FPS = 3
 #: The client's idle frame (its render heartbeat, a safety net for changes that ask
 #: for no frame) comes every this many seconds here, not every second: at rest a page
-#: cost 0.22 cores, nearly all of it that frame. (viser's websocket retry shares the
-#: one-second interval: a reconnect here waits up to this long.)
+#: cost 0.22-0.35 cores, nearly all of it that frame, and 0.13 with it every 3 s.
+#: (viser's websocket retry shares the one-second interval: a reconnect here waits up
+#: to this long.)
 VIEW_HEARTBEAT_S = 3.0
 
 
