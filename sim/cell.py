@@ -256,6 +256,17 @@ class Cell:
             mujoco.mj_step(m, d)
             ft += alpha * (sd[adr : adr + 6] - ft)
 
+    def idle(self, n: int = 1) -> None:
+        """Advance the clock ``n`` steps without stepping the physics.
+
+        Only for a caller that knows the cell is at rest (every joint still, no
+        disturbance, a fixed target): there a step changes the state by less than the
+        solver's noise. The live loop sleeps this way (:mod:`app.live.sleep`).
+        """
+        if n < 0:
+            raise InvalidParameter(f"n must be >= 0, got {n}")
+        self.data.time += n * self.model.opt.timestep
+
     # -- reading ------------------------------------------------------------
 
     def wrench(self) -> tuple[np.ndarray, np.ndarray]:

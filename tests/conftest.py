@@ -41,7 +41,13 @@ LONGEST_FIRST = (
 #: Folders and modules that run beside the soak (``make test``'s first stage): in-process
 #: work only (no server, browser or worker pool), about as long on one worker as the
 #: soak, which leaves most of the second core idle while it keeps real time.
-BESIDE_SOAK = ("learning/", "sim/", "arch/", "app/test_store.py", "app/test_sweeps_store.py")
+BESIDE_SOAK = (
+    "learning/",
+    "sim/",
+    "arch/",
+    "app/test_store.py",
+    "app/test_sweeps_store.py",
+)
 _HERE = Path(__file__).resolve().parent
 #: The session-wide in-process app's fixture (``tests/app/conftest.py``).
 INPROC = "inproc"

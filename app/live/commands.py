@@ -83,6 +83,55 @@ class LiveCommands:
     #: ``call(fn)`` runs ``fn()`` in the simulation thread (:meth:`SimThread.call`).
     call: Callable[[Callable[[], Any]], Any]
 
+    # -- state (in the simulation thread) ------------------------------------------
+
+    def _idle(self) -> bool:
+        """(In the simulation thread) nothing but the physics could move the cell: no run,
+        no recording, no held handle, no fixture motion (the loop may sleep)."""
+        return (
+            self._run is None
+            and self._recording is None
+            and not self.haptic.held
+            and self._stop_at is None
+            and self.cell.disturbance.kind == "none"
+        )
+
+    # -- ending live work (in the simulation thread) ---------------------------------
+
+    def _fail_current(self, reason: str) -> None:
+        """(In the simulation thread) a tick failed: abort the live run, hand back the
+        recording."""
+        run, self._run = self._run, None
+        if run is not None:
+            self.cell.set_force_feedforward(None)
+            run.listener.aborted(run.run_id, reason, None)
+        rec, self._recording = self._recording, None
+        if rec is not None:
+            rec.on_shutdown(self._partial(rec))
+
+    @staticmethod
+    def _partial(rec: LiveRecording) -> Demonstration | None:
+        try:
+            return rec.recorder.stop()
+        except Exception:  # noqa: BLE001 - fewer than 2 samples: nothing to keep
+            return None
+
+    def _end_at_shutdown(self) -> None:
+        """(In the simulation thread, as it ends) abort a live run, hand back a recording."""
+        run, self._run = self._run, None
+        if run is not None:
+            try:
+                record = run.session.rec.finish()
+            except Exception:  # noqa: BLE001
+                record = None
+            events = run.session.rec.events
+            if len(events) > run.sent_events:
+                run.listener.events(run.run_id, [dict(e) for e in events[run.sent_events :]])
+            run.listener.aborted(run.run_id, "the studio was shut down during the run", record)
+        rec, self._recording = self._recording, None
+        if rec is not None:
+            rec.on_shutdown(self._partial(rec))
+
     # -- checks (in the simulation thread) -------------------------------------------
 
     def _no_run(self, action: str) -> None:

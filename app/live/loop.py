@@ -20,6 +20,9 @@ a handle move lands before the next tick: ``handle_to_target_ticks`` is 0 or
 1). If it falls more than :data:`RESYNC_LAG_S` behind (the machine stalled),
 it re-syncs instead of racing to catch up, and counts the re-sync.
 
+An idle cell whose arm has settled sleeps (:mod:`app.live.sleep`): its ticks
+advance the clocks without stepping the physics, until a command wakes it.
+
 After every tick (100 Hz) and after every command it publishes a new
 :class:`Snapshot` under a lock; every :data:`SCENE_PERIOD_S` of wall time it
 hands a copy of the body poses to the viser scene (:class:`ScenePush`, the viewer's), whose
@@ -47,9 +50,9 @@ import mujoco
 from app.errors import ServiceUnavailable
 from app.live.commands import LiveCommands, LiveRecording, LiveRun
 from app.live.fixture import steps_until
-from app.live.snapshot import RealtimeMeter, Snapshot, Timings, take_snapshot
+from app.live.sleep import SleepGate
+from app.live.snapshot import RealtimeMeter, Snapshot, Timings, slept, take_snapshot
 from sim.cell import Cell
-from sim.demonstration import Demonstration
 from sim.disturbance import Disturbance
 from sim.haptic import HapticConfig, HapticMapping
 
@@ -106,6 +109,7 @@ class SimThread(LiveCommands):
         self._lag = 0.0
         self._sim_clock = 0.0
         self._meter = RealtimeMeter()
+        self.sleep = SleepGate()
         self.tick_time = Timings()
         self.scene_time = Timings()  # this thread's share of a scene frame (the hand-off)
         self.command_ticks = Timings()  # ticks from queueing a handle move to its effect
@@ -161,6 +165,8 @@ class SimThread(LiveCommands):
             "sim_clock_s": round(snap.sim_clock, 4),
             "realtime": snap.realtime,
             "resyncs": self._resyncs,
+            "sleeping": self.sleep.sleeping,
+            "slept_ticks": self.sleep.slept_ticks,
             "errors": self.errors,
             "tick_ms": self.tick_time.summary(),
             "scene_handoff_ms": self.scene_time.summary(),
@@ -208,14 +214,19 @@ class SimThread(LiveCommands):
                 sync_wall, sync_sim = now, sim_clock
                 self._resyncs += 1
             self._drain()
-            t0 = time.perf_counter()
-            steps = self._step()
-            sim_clock += steps * self._dt
-            self._tick += 1
-            self._steps += steps
-            self.tick_time.add(time.perf_counter() - t0)
-            self._sim_clock = sim_clock
-            self._publish()
+            if self.sleep.sleeping:
+                self._sleep_tick()
+                sim_clock = self._sim_clock
+            else:
+                t0 = time.perf_counter()
+                steps = self._step()
+                sim_clock += steps * self._dt
+                self._tick += 1
+                self._steps += steps
+                self.tick_time.add(time.perf_counter() - t0)
+                self._sim_clock = sim_clock
+                self._publish()
+                self.sleep.after_tick(self._idle(), self.cell.data.qvel)
             if self.scene is not None and now - self._last_scene >= SCENE_PERIOD_S:
                 self._last_scene = now
                 self._push_scene()
@@ -250,6 +261,7 @@ class SimThread(LiveCommands):
         fn, fut, _ = item
         if not fut.set_running_or_notify_cancel():
             return
+        self.sleep.wake()
         try:
             result = fn()
         except BaseException as exc:  # noqa: BLE001 - handed to the caller
@@ -275,6 +287,25 @@ class SimThread(LiveCommands):
             return CHUNK_STEPS
         steps = round((self.cell.data.time - t_before) / self._dt)
         return steps if steps > 0 else CHUNK_STEPS
+
+    def _sleep_tick(self) -> None:
+        """A tick asleep: the clocks advance; the physics and the state stay."""
+        self.cell.idle(CHUNK_STEPS)
+        self._tick += 1
+        self._steps += CHUNK_STEPS
+        self._sim_clock += CHUNK_STEPS * self._dt
+        self.sleep.slept_ticks += 1
+        prev = self.snapshot()
+        snap = slept(
+            prev,
+            tick=self._tick,
+            steps=self._steps,
+            sim_clock=self._sim_clock,
+            time_s=float(self.cell.data.time),
+            realtime=self._meter.figures(self._sim_clock, self._resyncs, self._lag),
+        )
+        with self._lock:
+            self._snapshot = snap
 
     def _advance(self, n: int) -> None:
         """``n`` physics steps outside a run (recording or not); a requested stop of
@@ -309,38 +340,11 @@ class SimThread(LiveCommands):
         elif run.ticks % _PROGRESS_TICKS == 0:
             run.listener.progress(run.run_id, run.session.progress)
 
-    def _fail_current(self, reason: str) -> None:
-        run, self._run = self._run, None
-        if run is not None:
-            self.cell.set_force_feedforward(None)
-            run.listener.aborted(run.run_id, reason, None)
-        rec, self._recording = self._recording, None
-        if rec is not None:
-            rec.on_shutdown(self._partial(rec))
-
-    @staticmethod
-    def _partial(rec: LiveRecording) -> Demonstration | None:
-        try:
-            return rec.recorder.stop()
-        except Exception:  # noqa: BLE001 - fewer than 2 samples: nothing to keep
-            return None
-
     def _shutdown(self) -> None:
-        """Called in the thread as it ends: abort a live run, hand back a recording."""
+        """Called in the thread as it ends: refuse the queued commands, abort a live run,
+        hand back a recording."""
         self._drain_after_stop()
-        run, self._run = self._run, None
-        if run is not None:
-            try:
-                record = run.session.rec.finish()
-            except Exception:  # noqa: BLE001
-                record = None
-            events = run.session.rec.events
-            if len(events) > run.sent_events:
-                run.listener.events(run.run_id, [dict(e) for e in events[run.sent_events :]])
-            run.listener.aborted(run.run_id, "the studio was shut down during the run", record)
-        rec, self._recording = self._recording, None
-        if rec is not None:
-            rec.on_shutdown(self._partial(rec))
+        self._end_at_shutdown()
 
     def _drain_after_stop(self) -> None:
         while True:

@@ -8,6 +8,7 @@ rolling samples of the loop's costs for the diagnostics.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections import deque
 from dataclasses import dataclass, field
@@ -21,7 +22,7 @@ from sim.feedback import ForceFeedback, force_feedback
 from sim.haptic import HapticMapping
 from sim.recorder import Recorder
 
-__all__ = ["MoveResult", "RealtimeMeter", "Snapshot", "Timings", "take_snapshot"]
+__all__ = ["MoveResult", "RealtimeMeter", "Snapshot", "Timings", "slept", "take_snapshot"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -164,4 +165,27 @@ def take_snapshot(
         run=None if run is None else {"run_id": run[0], **run[1].live()},
         realtime=realtime,
         fixture=fixture or {},
+    )
+
+
+def slept(
+    prev: Snapshot,
+    *,
+    tick: int,
+    steps: int,
+    sim_clock: float,
+    time_s: float,
+    realtime: dict[str, float],
+) -> Snapshot:
+    """``prev`` carried forward over ticks the loop slept (:mod:`app.live.sleep`): the
+    same state and feedback, with the new counters, clocks (the cell's ``time_s``) and
+    real-time figures."""
+    return dataclasses.replace(
+        prev,
+        tick=tick,
+        steps=steps,
+        sim_clock=sim_clock,
+        wall=time.monotonic(),
+        state=dataclasses.replace(prev.state, time=time_s),
+        realtime=realtime,
     )

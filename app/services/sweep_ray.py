@@ -11,7 +11,9 @@ Ray starts for the run and stops after it: the actors are killed at once and the
 cluster's own processes are stopped on a background thread (about 1.4 s, most of
 it Ray waiting on its autoscaler monitor), so the rows are out while Ray winds down;
 the next start waits for that (:func:`wait_stopped`), and so does the interpreter's
-exit. An actor that dies costs its case one retry on a fresh actor; a stop kills
+exit. Each actor has :data:`QUEUED_PER_ACTOR` cases queued, so it never waits on the
+driver between two. An actor that dies costs the case it ran one retry on a fresh
+actor (the cases queued behind it go back to the queue as they were); a stop kills
 the actors (running cases end at once).
 """
 
@@ -31,7 +33,14 @@ from app.services.workers import TaskContext, default_workers
 from sim.errors import InvalidParameter
 from sim.sweep import Case, error_row
 
-__all__ = ["ADDRESS_ENV", "available", "local_cluster", "run_ray", "wait_stopped"]
+__all__ = [
+    "ADDRESS_ENV",
+    "QUEUED_PER_ACTOR",
+    "available",
+    "local_cluster",
+    "run_ray",
+    "wait_stopped",
+]
 
 #: The environment variable naming the Ray cluster to join.
 ADDRESS_ENV = "LFD_STUDIO_RAY_ADDRESS"
@@ -40,6 +49,11 @@ _log = logging.getLogger(__name__)
 #: The thread stopping the local Ray of the last run (at most one).
 _stopping: list[threading.Thread] = []
 _stopping_lock = threading.Lock()
+#: Cases queued on each actor at once: the next one waits in the actor when a case ends,
+#: so no actor idles for the round trip to the driver and back.
+QUEUED_PER_ACTOR = 2
+#: How long a case of an actor that died may take to report how it ended [s].
+_DEAD_GET_S = 10.0
 #: How every Ray this module starts or joins logs: warnings only, workers' output not
 #: forwarded to the driver.
 _QUIET: dict[str, Any] = {"log_to_driver": False, "logging_level": logging.WARNING}
@@ -140,11 +154,60 @@ def _connect(run: SweepRun) -> bool:
     return True
 
 
+def _outcome(ref: Any, case: Case, attempt: int) -> CaseDone | Exception:
+    """The finished case of ``ref`` (a failed case is an error row), or the error that
+    says its actor died before it finished."""
+    import ray
+    from ray.exceptions import GetTimeoutError, RayActorError, RayTaskError
+
+    try:
+        row, compute_s = ray.get(ref, timeout=_DEAD_GET_S)
+    except (RayActorError, GetTimeoutError) as exc:
+        return exc
+    except RayTaskError as exc:
+        cause = exc.cause if exc.cause is not None else exc
+        row = error_row(case, f"{type(cause).__name__}: {cause}")
+        return CaseDone(row=row, compute_s=0.0, attempts=attempt)
+    return CaseDone(row=row, compute_s=compute_s, attempts=attempt)
+
+
+def _settle_dead(
+    run: SweepRun,
+    refs: deque[Any],
+    inflight: dict[Any, tuple[Case, int]],
+    queue: deque[tuple[Case, int]],
+    rows: list[dict[str, Any]],
+) -> None:
+    """The cases of an actor that died, oldest first: those it finished count; the one it
+    was running costs an attempt (retried, or an error row after :data:`ATTEMPTS`); those
+    queued behind it never started and go back to the queue as they were."""
+    lost: tuple[Case, int, Exception] | None = None
+    behind: list[tuple[Case, int]] = []
+    for ref in refs:
+        case, attempt = inflight.pop(ref)
+        if lost is not None:
+            behind.append((case, attempt))
+            continue
+        done = _outcome(ref, case, attempt)
+        if isinstance(done, CaseDone):
+            run.emit(done, rows)
+        else:
+            lost = (case, attempt, done)
+    queue.extendleft(reversed(behind))
+    if lost is None:
+        return
+    case, attempt, exc = lost
+    if attempt < ATTEMPTS:
+        queue.appendleft((case, attempt + 1))
+        return
+    reason = f"the worker died {attempt} times running this case ({exc})"
+    run.emit(CaseDone(row=error_row(case, reason), compute_s=0.0, attempts=attempt), rows)
+
+
 def run_ray(run: SweepRun) -> list[dict[str, Any]]:
     """Run ``run.cases`` on Ray; the rows of the finished cases (any order)."""
     require()
     import ray
-    from ray.exceptions import RayActorError, RayTaskError
 
     started = _connect(run)
     actor_cls = ray.remote(num_cpus=1, max_restarts=0)(_SweepActor)
@@ -155,40 +218,34 @@ def run_ray(run: SweepRun) -> list[dict[str, Any]]:
         n = min(n, max(1, len(run.cases)))
         model_ref = ray.put(run.model)
         actors = [actor_cls.remote() for _ in range(n)]
-        idle, queue = list(actors), deque((case, 1) for case in run.cases)
-        inflight: dict[Any, tuple[Any, Case, int]] = {}
+        # each actor's cases in flight, oldest (the one it runs) first
+        load: dict[Any, deque[Any]] = {actor: deque() for actor in actors}
+        queue = deque((case, 1) for case in run.cases)
+        inflight: dict[Any, tuple[Case, int]] = {}
         while queue or inflight:
             if run.stopped():
                 break
-            while idle and queue:
-                actor = idle.pop()
-                case, attempt = queue.popleft()
-                ref = actor.run.remote(model_ref, case.as_dict())
-                inflight[ref] = (actor, case, attempt)
+            for actor, refs in load.items():
+                while len(refs) < QUEUED_PER_ACTOR and queue:
+                    case, attempt = queue.popleft()
+                    ref = actor.run.remote(model_ref, case.as_dict())
+                    inflight[ref] = (case, attempt)
+                    refs.append(ref)
             ready, _ = ray.wait(list(inflight), num_returns=1, timeout=0.1)
             for ref in ready:
-                actor, case, attempt = inflight.pop(ref)
-                try:
-                    row, compute_s = ray.get(ref)
-                except RayActorError as exc:  # the actor's process died
+                actor = next((a for a, refs in load.items() if ref in refs), None)
+                if actor is None:  # settled with its actor's death
+                    continue
+                outcome = _outcome(ref, *inflight[ref])
+                if not isinstance(outcome, CaseDone):  # the actor's process died
                     fresh = actor_cls.remote()
                     actors.append(fresh)
-                    idle.append(fresh)
-                    if attempt < ATTEMPTS:
-                        queue.appendleft((case, attempt + 1))
-                        continue
-                    reason = f"the worker died {attempt} times running this case ({exc})"
-                    row = error_row(case, reason)
-                    run.emit(CaseDone(row=row, compute_s=0.0, attempts=attempt), rows)
+                    load[fresh] = deque()
+                    _settle_dead(run, load.pop(actor), inflight, queue, rows)
                     continue
-                except RayTaskError as exc:
-                    idle.append(actor)
-                    cause = exc.cause if exc.cause is not None else exc
-                    row = error_row(case, f"{type(cause).__name__}: {cause}")
-                    run.emit(CaseDone(row=row, compute_s=0.0, attempts=attempt), rows)
-                    continue
-                idle.append(actor)
-                run.emit(CaseDone(row=row, compute_s=compute_s, attempts=attempt), rows)
+                del inflight[ref]
+                load[actor].remove(ref)
+                run.emit(outcome, rows)
     finally:
         for actor in actors:
             ray.kill(actor)

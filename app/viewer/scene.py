@@ -123,7 +123,10 @@ class StudioScene:
             self._scene = ViserMujocoScene(server, model, num_envs=1)
             self._scene.camera_tracking_enabled = False
             self._scene.site_groups_visible = [False] * 6  # sites are markers, not parts
-            self._scene.rebuild_visual_handles()
+            # hide the site handles; mjviser's rebuild_visual_handles would also build every
+            # mesh a second time (0.3 s of a studio's start)
+            hide = getattr(self._scene, "_sync_visibilities", None)
+            (hide or self._scene.rebuild_visual_handles)()
         if lite:
             server.scene.configure_environment_map(None)
             server.scene.configure_default_lights(True, cast_shadow=False)
