@@ -13,7 +13,7 @@ from collections.abc import Callable
 from multiprocessing.connection import Connection
 from typing import Any
 
-__all__ = ["TaskContext", "call", "single_threaded_blas", "worker_main"]
+__all__ = ["TaskContext", "call", "nice_to", "single_threaded_blas", "worker_main"]
 
 
 class TaskContext:
@@ -50,10 +50,18 @@ def single_threaded_blas() -> None:
     threadpool_limits(limits=1)  # for those already loaded
 
 
-def _watch_parent(parent_pid: int) -> None:
+def _watch_parent(pool_pid: int) -> None:
+    """End this worker when its parent ends: the pool's process, or the fork server that
+    forked it (which exits when the pool's process does)."""
+    parent = os.getppid()
+    if parent != pool_pid:
+        try:
+            os.kill(pool_pid, 0)
+        except OSError:  # the pool's process is gone already
+            os._exit(0)
     while True:
         time.sleep(0.5)
-        if os.getppid() != parent_pid:
+        if os.getppid() != parent:
             os._exit(0)
 
 
@@ -65,13 +73,19 @@ def _picklable(exc: BaseException) -> BaseException:
     return exc
 
 
-def worker_main(conn: Connection, abort: Any, parent_pid: int, nice: int, warm: str | None):
+def nice_to(target: int) -> None:
+    """Lower this process's priority to niceness ``target`` (never raises it)."""
+    now = os.nice(0)
+    if target > now:
+        os.nice(target - now)
+
+
+def worker_main(conn: Connection, abort: Any, pool_pid: int, nice: int, warm: str | None):
     """A worker process: run tasks until told to stop or the parent goes away."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
-    if nice:
-        os.nice(nice)
+    nice_to(nice)
     single_threaded_blas()
-    threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True).start()
+    threading.Thread(target=_watch_parent, args=(pool_pid,), daemon=True).start()
     if warm is not None:
         call(warm, None, TaskContext(None, None))
     single_threaded_blas()  # again: the libraries the warm-up loaded

@@ -1,8 +1,12 @@
 """Worker processes: heavy jobs run outside the process of the live simulation thread.
 
-A :class:`WorkerPool` keeps up to ``workers`` processes (the ``spawn`` start
-method: the server has threads, so ``fork`` is unsafe), started lazily when
-work arrives. Each runs one task at a time, a ``"module:function"`` called
+A :class:`WorkerPool` keeps up to ``workers`` processes, started lazily when
+work arrives. They come from a fork server (the ``forkserver`` start method: the
+server has threads, so forking it is unsafe), a fresh interpreter that has
+imported :mod:`app.services.worker_preload` and so holds a built cell: a worker
+is ready in a fraction of a second (spawned, each imported our packages and
+built its cell again, about 1.4 s of CPU). Where there is no fork server, they
+are spawned. Each runs one task at a time, a ``"module:function"`` called
 as ``fn(payload, ctx)`` with a :class:`TaskContext` for progress and stop
 requests, and keeps what it builds (its cell, resampled references) from task
 to task. Results and progress come back over a pipe to the caller's process,
@@ -60,6 +64,22 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+#: What the fork server imports before it forks the first worker.
+PRELOAD = "app.services.worker_preload"
+#: The niceness the fork server takes before its warm-up (the first pool's workers').
+NICE_ENV = "LFD_STUDIO_WORKER_NICE"
+_fork_server_nice: list[int] = []
+
+
+def _context() -> Any:
+    """The fork server's context, preloading :data:`PRELOAD`; spawn where there is none."""
+    if "forkserver" not in mp.get_all_start_methods():
+        return mp.get_context("spawn")  # pragma: no cover - not Linux or macOS
+    ctx = mp.get_context("forkserver")
+    ctx.set_forkserver_preload([PRELOAD])  # once per process: the server starts once
+    return ctx
+
+
 class WorkerDied(RuntimeError):
     """The worker process running a task died (killed, out of memory, crashed)."""
 
@@ -112,8 +132,13 @@ class WorkerPool:
 
     def __init__(self, workers: int | None = None, *, nice: int = 0, warm: str | None = None):
         self.size = max(1, int(workers or default_workers()))
-        self._nice, self._warm = nice, warm
-        self._ctx = mp.get_context("spawn")
+        # the workers' niceness: this process's plus ``nice`` (the fork server starts at
+        # the first pool's, so that the work it does for every worker is niced too)
+        self._nice, self._warm = os.nice(0) + max(0, int(nice)), warm
+        if not _fork_server_nice:  # this process's first pool (not one a parent had)
+            _fork_server_nice.append(self._nice)
+            os.environ[NICE_ENV] = str(self._nice)
+        self._ctx = _context()
         self._lock = threading.Lock()
         self._queue: list[tuple[int, int, TaskHandle]] = []
         self._ids = itertools.count(1)
