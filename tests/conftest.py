@@ -18,25 +18,25 @@ from pathlib import Path
 
 import pytest
 
-#: Modules that run longest (wall seconds, measured alone on the 2-core machine), in
-#: the order they should start; every other module follows in collection order.
+#: The session-wide in-process app's fixture (``tests/app/conftest.py``); the modules
+#: that use it form one xdist group of that name.
+INPROC = "inproc"
+#: The work units that run longest in ``make test``'s second stage (wall seconds on 3
+#: workers of the 2-core machine, the unit's tests together), in the order they should
+#: start; every other module follows in collection order. ``inproc`` is the group of the
+#: modules that use the in-process app (one unit, about 140 s: it must start early).
 LONGEST_FIRST = (
-    "e2e/test_viewer.py",  # ~130 s: Chromium, mostly waiting on real-time runs
-    "e2e/test_pose.py",  # ~85 s
-    "e2e/test_page.py",  # ~65 s
-    "e2e/test_view.py",  # ~60 s
-    "app/test_api_crash.py",  # ~50 s: five server starts
-    "app/test_sweeps_backends.py",
-    "sim/test_execution.py",  # ~37 s
-    "app/test_hardening_faults.py",
-    "test_cli_execution.py",  # ~31 s
+    "e2e/test_viewer.py",  # ~140 s: Chromium, mostly waiting on real-time runs
+    INPROC,  # ~140 s: hardening_faults 52, api_live 25, fixture_stop 22, sweeps_api 18...
+    "e2e/test_page.py",  # ~93 s
+    "e2e/test_pose.py",  # ~84 s
+    "app/test_api_crash.py",  # ~68 s: five server starts
+    "e2e/test_view.py",  # ~59 s
+    "app/test_hardening_fuzz.py",  # ~55 s
+    "app/test_sweeps_backends.py",  # ~48 s
     "app/test_api_loop.py",  # ~30 s
-    "app/test_hardening_fuzz.py",
-    "sim/test_generalise.py",  # ~26 s
-    "app/test_api_live.py",  # ~25 s
-    "app/test_sweeps_api.py",
-    "app/test_sweeps_ray.py",  # ~27 s with Ray's start
-    "app/test_sweeps_pose.py",
+    "app/test_sweeps_ray.py",  # ~24 s with Ray's start
+    "test_cli_execution.py",  # ~20 s
 )
 #: Folders and modules that run beside the soak (``make test``'s first stage): in-process
 #: work only (no server, browser or worker pool), about as long on one worker as the
@@ -49,8 +49,6 @@ BESIDE_SOAK = (
     "app/test_sweeps_store.py",
 )
 _HERE = Path(__file__).resolve().parent
-#: The session-wide in-process app's fixture (``tests/app/conftest.py``).
-INPROC = "inproc"
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
@@ -58,14 +56,15 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     module = {
         item.nodeid: Path(str(item.path)).resolve().relative_to(_HERE).as_posix() for item in items
     }
-    items.sort(key=lambda item: rank.get(module[item.nodeid], len(rank)))  # stable
     # xdist's groups (``--dist loadgroup``): a module is one group, except that the
     # modules using the in-process app share one, so one worker holds that app (a live
-    # cell, about 0.1 core while it idles) instead of each worker its own.
+    # cell) instead of each worker its own.
     inproc = {module[i.nodeid] for i in items if INPROC in getattr(i, "fixturenames", ())}
+    group = {nodeid: INPROC if name in inproc else name for nodeid, name in module.items()}
+    items.sort(key=lambda item: rank.get(group[item.nodeid], len(rank)))  # stable
     for item in items:
         name = module[item.nodeid]
-        item.add_marker(pytest.mark.xdist_group(INPROC if name in inproc else name))
+        item.add_marker(pytest.mark.xdist_group(group[item.nodeid]))
         if name.startswith(BESIDE_SOAK):
             item.add_marker(pytest.mark.beside_soak)
 
