@@ -26,14 +26,19 @@ run: $(STAMP)
 TEST_WORKERS ?= $(shell echo $$(( $$(nproc) + 1 )))
 XDIST := -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 SOAK_LOG := .pytest-soak.log
+# The soak's module: the first stage collects only it (collecting every module took 7 s
+# of CPU before the soak could start); the second stage runs any other slow test.
+SOAK := tests/app/test_hardening_soak.py
+# The modules beside it (BESIDE_SOAK in tests/conftest.py), collected alone too.
+BESIDE = $(shell $(BIN)/python -c 'from tests.conftest import BESIDE_SOAK as b; print(*("tests/" + p for p in b))')
 
 test: $(STAMP)
 	bash scripts/ensure-chromium.sh
-	$(BIN)/python -m pytest -q -m slow -p no:cacheprovider > $(SOAK_LOG) 2>&1 & soak=$$!; \
-	$(BIN)/python -m pytest -q -m "beside_soak and not slow" --durations=5; beside=$$?; \
+	$(BIN)/python -m pytest -q -m slow -p no:cacheprovider $(SOAK) > $(SOAK_LOG) 2>&1 & soak=$$!; \
+	$(BIN)/python -m pytest -q -m "beside_soak and not slow" --durations=5 $(BESIDE); beside=$$?; \
 	wait $$soak; rc=$$?; echo "--- the soak:"; cat $(SOAK_LOG); rm -f $(SOAK_LOG); \
 	test $$beside -eq 0 && test $$rc -eq 0
-	$(BIN)/python -m pytest -q $(XDIST) -m "not slow and not beside_soak" --durations=15
+	$(BIN)/python -m pytest -q $(XDIST) -m "not beside_soak" --deselect $(SOAK) --durations=15
 
 # The quick loop: no soak, no browser.
 test-fast: $(STAMP)
