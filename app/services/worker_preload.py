@@ -5,7 +5,7 @@ then forks every worker of the process's pools. What it holds here, each worker
 starts with: our packages imported, numba's kernels loaded, and the cell built
 (:func:`app.services.worker_tasks.warm`), so a worker is ready in a fraction of a
 second instead of importing and building all of that again (about 1.4 s of CPU).
-It takes the workers' niceness first (the first pool's, :data:`~app.services.workers.NICE_ENV`)
+It takes the workers' niceness first (the first pool's, :data:`~app.services.fork_server.NICE_ENV`)
 and one BLAS thread, as in every worker
 (:func:`~app.services.worker_main.single_threaded_blas`), before numpy loads.
 """
@@ -15,8 +15,8 @@ from __future__ import annotations
 import logging
 import os
 
+from app.services.fork_server import NICE_ENV
 from app.services.worker_main import nice_to, single_threaded_blas
-from app.services.workers import NICE_ENV
 
 nice_to(int(os.environ.get(NICE_ENV, "0")))
 single_threaded_blas()

@@ -1,16 +1,14 @@
 """Worker processes: heavy jobs run outside the process of the live simulation thread.
 
 A :class:`WorkerPool` keeps up to ``workers`` processes, started lazily when
-work arrives. They come from a fork server (the ``forkserver`` start method: the
-server has threads, so forking it is unsafe), a fresh interpreter that has
-imported :mod:`app.services.worker_preload` and so holds a built cell: a worker
-is ready in a fraction of a second (spawned, each imported our packages and
-built its cell again, about 1.4 s of CPU). Where there is no fork server, they
-are spawned. Each runs one task at a time, a ``"module:function"`` called
-as ``fn(payload, ctx)`` with a :class:`TaskContext` for progress and stop
-requests, and keeps what it builds (its cell, resampled references) from task
-to task. Results and progress come back over a pipe to the caller's process,
-which alone writes the store.
+work arrives, forked from a fork server that holds a built cell
+(:mod:`app.services.fork_server`; the server has threads, so forking it is
+unsafe): a worker is ready in 0.01 s of CPU (spawned, each imported our
+packages and built its cell again, about 1.4 s). Each runs one task at a time,
+a ``"module:function"`` called as ``fn(payload, ctx)`` with a
+:class:`TaskContext` for progress and stop requests, and keeps what it builds
+(its cell, resampled references) from task to task. Results and progress come
+back over a pipe to the caller's process, which alone writes the store.
 
 Faults: a worker that dies fails its task with :class:`WorkerDied` (the caller
 decides whether to retry) and is replaced; a worker notices that its parent
@@ -24,7 +22,6 @@ from __future__ import annotations
 import heapq
 import itertools
 import logging
-import multiprocessing as mp
 import os
 import threading
 import time
@@ -36,6 +33,7 @@ from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
+from app.services import fork_server
 from app.services.worker_main import TaskContext, call, worker_main
 
 log = logging.getLogger("lfd_studio.workers")
@@ -62,22 +60,6 @@ def default_workers() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
         return max(1, os.cpu_count() or 1)
-
-
-#: What the fork server imports before it forks the first worker.
-PRELOAD = "app.services.worker_preload"
-#: The niceness the fork server takes before its warm-up (the first pool's workers').
-NICE_ENV = "LFD_STUDIO_WORKER_NICE"
-_fork_server_nice: list[int] = []
-
-
-def _context() -> Any:
-    """The fork server's context, preloading :data:`PRELOAD`; spawn where there is none."""
-    if "forkserver" not in mp.get_all_start_methods():
-        return mp.get_context("spawn")  # pragma: no cover - not Linux or macOS
-    ctx = mp.get_context("forkserver")
-    ctx.set_forkserver_preload([PRELOAD])  # once per process: the server starts once
-    return ctx
 
 
 class WorkerDied(RuntimeError):
@@ -132,13 +114,9 @@ class WorkerPool:
 
     def __init__(self, workers: int | None = None, *, nice: int = 0, warm: str | None = None):
         self.size = max(1, int(workers or default_workers()))
-        # the workers' niceness: this process's plus ``nice`` (the fork server starts at
-        # the first pool's, so that the work it does for every worker is niced too)
+        # the workers' niceness: this process's plus ``nice``
         self._nice, self._warm = os.nice(0) + max(0, int(nice)), warm
-        if not _fork_server_nice:  # this process's first pool (not one a parent had)
-            _fork_server_nice.append(self._nice)
-            os.environ[NICE_ENV] = str(self._nice)
-        self._ctx = _context()
+        self._ctx = fork_server.context(self._nice)
         self._lock = threading.Lock()
         self._queue: list[tuple[int, int, TaskHandle]] = []
         self._ids = itertools.count(1)
