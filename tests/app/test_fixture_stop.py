@@ -85,9 +85,12 @@ def test_keep_disturbance_then_stop_it_at_a_zero_crossing(
 
     t_asked = client.get("/api/state").json()["sim_time"]
     stop = client.post("/api/fixture/stop")
+    t_answered = client.get("/api/state").json()["sim_time"]
     assert stop.status_code == 200, stop.text
     stops_at = stop.json()["stops_at"]
-    assert t_asked <= stops_at <= t_asked + 0.5 / FREQ_HZ + 0.05
+    # the first zero crossing after the stop took effect, which was between the two
+    # reads (on a loaded machine the request can wait a few ticks to be applied)
+    assert t_asked <= stops_at <= t_answered + 0.5 / FREQ_HZ + 0.05
     wait_for(lambda: client.get("/api/fixture").json(), lambda f: f["kind"] == "none", timeout=2.0)
     offsets, _ = _sample(client, 0.3)  # the stop itself: no jump of the jack
     assert np.abs(offsets).max() < 0.1, offsets
