@@ -214,17 +214,17 @@ class SimThread(LiveCommands):
                 sync_wall, sync_sim = now, sim_clock
                 self._resyncs += 1
             self._drain()
-            if self.sleep.sleeping:
-                self._sleep_tick()
-                sim_clock = self._sim_clock
+            asleep = self.sleep.sleeping
+            t0 = time.perf_counter()
+            steps = self._sleep_step() if asleep else self._step()
+            sim_clock += steps * self._dt
+            self._tick += 1
+            self._steps += steps
+            self._sim_clock = sim_clock
+            if asleep:
+                self._publish_slept()
             else:
-                t0 = time.perf_counter()
-                steps = self._step()
-                sim_clock += steps * self._dt
-                self._tick += 1
-                self._steps += steps
                 self.tick_time.add(time.perf_counter() - t0)
-                self._sim_clock = sim_clock
                 self._publish()
                 self.sleep.after_tick(self._idle(), self.cell.data.qvel)
             if self.scene is not None and now - self._last_scene >= SCENE_PERIOD_S:
@@ -288,24 +288,11 @@ class SimThread(LiveCommands):
         steps = round((self.cell.data.time - t_before) / self._dt)
         return steps if steps > 0 else CHUNK_STEPS
 
-    def _sleep_tick(self) -> None:
-        """A tick asleep: the clocks advance; the physics and the state stay."""
+    def _sleep_step(self) -> int:
+        """A tick asleep: the clock advances, the physics stays; returns the steps."""
         self.cell.idle(CHUNK_STEPS)
-        self._tick += 1
-        self._steps += CHUNK_STEPS
-        self._sim_clock += CHUNK_STEPS * self._dt
         self.sleep.slept_ticks += 1
-        prev = self.snapshot()
-        snap = slept(
-            prev,
-            tick=self._tick,
-            steps=self._steps,
-            sim_clock=self._sim_clock,
-            time_s=float(self.cell.data.time),
-            realtime=self._meter.figures(self._sim_clock, self._resyncs, self._lag),
-        )
-        with self._lock:
-            self._snapshot = snap
+        return CHUNK_STEPS
 
     def _advance(self, n: int) -> None:
         """``n`` physics steps outside a run (recording or not); a requested stop of
@@ -374,6 +361,19 @@ class SimThread(LiveCommands):
 
     def _publish(self) -> None:
         snap = self._make_snapshot()
+        with self._lock:
+            self._snapshot = snap
+
+    def _publish_slept(self) -> None:
+        """The last snapshot again with the new counters and clocks (the state stays)."""
+        snap = slept(
+            self.snapshot(),
+            tick=self._tick,
+            steps=self._steps,
+            sim_clock=self._sim_clock,
+            time_s=float(self.cell.data.time),
+            realtime=self._meter.figures(self._sim_clock, self._resyncs, self._lag),
+        )
         with self._lock:
             self._snapshot = snap
 
