@@ -58,16 +58,27 @@ def _dark(a: np.ndarray) -> np.ndarray:
     return a.max(axis=-1) < 60
 
 
-def _jack_in_view(page: Any, artifacts: Path, name: str, uv: np.ndarray) -> np.ndarray:
-    """A screenshot with the jack's black top (> 20 dark pixels within 12 px of ``uv``),
-    taken again for up to 15 s: the browser reports its camera before software WebGL
-    has drawn the frame, and on a loaded machine that frame can take seconds."""
+def _jack_in_view(
+    page: Any, artifacts: Path, name: str, cam: Pinhole, top: np.ndarray
+) -> np.ndarray:
+    """A screenshot with the jack's black top around its projection: within 4 mm of the
+    opening (at least 12 px), a tenth of the pixels dark (and at least 20). The disc
+    scales with the view, so the jack gizmo's handles and the force field's arrows at
+    the opening cannot cover it in a close view. Taken again for up to 15 s: the browser
+    reports its camera before software WebGL has drawn the frame, and on a loaded
+    machine that frame can take seconds."""
+    uv = cam.project(top)
+    radius = max(12.0, float(np.linalg.norm(cam.project(top + 0.004 * cam.r) - uv)))
+    need = max(20, int(0.1 * np.pi * radius**2))
     deadline = time.monotonic() + 15.0
     while True:
         a = _pixels(page, artifacts, f"camera-{name}")
-        if _near(_dark(a), uv, 12) > 20:
+        if (n := _near(_dark(a), uv, radius)) >= need:
             return a
-        assert time.monotonic() < deadline, f"{name}: no black jack at {uv.round()}"
+        assert time.monotonic() < deadline, (
+            f"{name}: no black jack at {uv.round()} ({n} dark pixels within {radius:.0f} px, "
+            f"want {need})"
+        )
         time.sleep(1.0)
 
 
@@ -75,6 +86,15 @@ def test_each_camera_preset_frames_its_part_of_the_cell(
     studio: Studio, new_page: Any, artifacts: Path, home: dict[str, Any]
 ) -> None:
     page = _open(new_page, studio)
+    _wait_text(page, r"Control: you")
+    # the view is shared: a tube or demonstrations an earlier test left drawn hide the jack
+    page.get_by_role("button", name="Hide tube").click()
+    page.get_by_role("button", name="Hide demonstrations").click()
+    studio.wait(
+        lambda: _wait_text(page, r"^Scene:"),
+        lambda v: "tube:" not in v and "demos:" not in v,
+        timeout=30,
+    )
     tcp = np.array(home["tcp_position"])
     mouth = tcp - [0.0, 0.0, 0.06]
     top = mouth + [0.0, 0.0, 0.002]  # the jack's black top face around the opening
@@ -84,7 +104,7 @@ def test_each_camera_preset_frames_its_part_of_the_cell(
         cam = Pinhole(p.look_at, p.position, p.fov_deg)
         uv = cam.project(top)
         assert 0 < uv[0] < W and 0 < uv[1] < H
-        a = _jack_in_view(page, artifacts, name, uv)
+        a = _jack_in_view(page, artifacts, name, cam, top)
         across = 0.01 * cam.r  # 20 mm across the view at the jack
         wide = np.linalg.norm(cam.project(mouth + across) - cam.project(mouth - across))
         if name == "overview":  # the whole cell: the arm's base and the jack at once
@@ -98,7 +118,7 @@ def test_each_camera_preset_frames_its_part_of_the_cell(
     # Follow: the camera goes with the plug when it moves.
     p = preset("follow", mouth, tcp)
     _camera(page, "Follow plug", "follow", p.look_at)
-    _jack_in_view(page, artifacts, "follow", Pinhole(p.look_at, p.position, p.fov_deg).project(top))
+    _jack_in_view(page, artifacts, "follow", Pinhole(p.look_at, p.position, p.fov_deg), top)
     studio.http.post("/api/teach/grab")
     studio.http.post("/api/teach/move", json={"handle": (tcp + [0.0, 0.02, 0.02]).tolist()})
     studio.http.post("/api/teach/release")
