@@ -14,6 +14,10 @@ Figures (one JSON object):
         started for the run, as without ``--ray-address``: its start is timed, its stop
         runs after the last row on a background thread, as in a sweep);
         process_speedup, ray_vs_process.
+    <backend>_first_row_s: from the start until the first row (start-up: a pool's fork
+        server, Ray's start and its actors' imports and cells); <backend>_compute_ms_per_case:
+        the simulation of one case on that backend (mean; the machine's other load shows
+        here, not in the overhead).
     ray_joined_cases_per_s, ray_joined_vs_process: the same on a local cluster that
         is already running (as ``--ray-address`` joins one): the actors' start is
         timed, the cluster's start and stop are not.
@@ -75,9 +79,14 @@ def _backends(model: Any, design: Any, workers: int) -> dict[str, Any]:
             out[backend] = None
             continue
         compute: list[float] = []
+        first: list[float] = []
 
-        def on_row(done: CaseDone, compute: list[float] = compute) -> None:
+        def on_row(
+            done: CaseDone, compute: list[float] = compute, first: list[float] = first
+        ) -> None:
             compute.append(done.compute_s)
+            if not first:
+                first.append(time.perf_counter())
 
         joined = backend == "ray_joined"
         # joined: a cluster started before the timed part and stopped after it, what a
@@ -89,7 +98,12 @@ def _backends(model: Any, design: Any, workers: int) -> dict[str, Any]:
                 SweepRun(model=model, cases=design.cases(), on_row=on_row, workers=workers),
             )
             wall = time.perf_counter() - t0
-        out[backend] = {"rows": rows, "wall_s": wall, "compute_s": sum(compute) / len(compute)}
+        out[backend] = {
+            "rows": rows,
+            "wall_s": wall,
+            "compute_s": sum(compute) / len(compute),
+            "first_row_s": first[0] - t0,
+        }
     return out
 
 
@@ -174,6 +188,8 @@ def measure(cases: int = 200, start_s: float = 0.0, live: bool = True) -> dict[s
     for name, r in got.items():
         out[f"{name}_cases_per_s"] = None if r is None else round(cases / r["wall_s"], 3)
         out[f"{name}_wall_s"] = None if r is None else round(r["wall_s"], 2)
+        out[f"{name}_first_row_s"] = None if r is None else round(r["first_row_s"], 2)
+        out[f"{name}_compute_ms_per_case"] = None if r is None else round(r["compute_s"] * 1e3, 1)
     out["process_speedup"] = round(serial["wall_s"] / proc["wall_s"], 3)
     out["ray_vs_process"] = None if ray is None else round(proc["wall_s"] / ray["wall_s"], 3)
     out["ray_joined_vs_process"] = (

@@ -12,9 +12,11 @@ cluster's own processes are stopped on a background thread (about 1.4 s, most of
 it Ray waiting on its autoscaler monitor), so the rows are out while Ray winds down;
 the next start waits for that (:func:`wait_stopped`), and so does the interpreter's
 exit. Each actor has :data:`QUEUED_PER_ACTOR` cases queued, so it never waits on the
-driver between two. An actor that dies costs the case it ran one retry on a fresh
-actor (the cases queued behind it go back to the queue as they were); a stop kills
-the actors (running cases end at once).
+driver between two; once fewer cases are left than would fill every actor's queue,
+each gets one at a time, so an actor that is done early takes the last ones instead
+of waiting while they sit queued behind another's running case. An actor that dies
+costs the case it ran one retry on a fresh actor (the cases queued behind it go back
+to the queue as they were); a stop kills the actors (running cases end at once).
 """
 
 from __future__ import annotations
@@ -225,8 +227,9 @@ def run_ray(run: SweepRun) -> list[dict[str, Any]]:
         while queue or inflight:
             if run.stopped():
                 break
+            depth = QUEUED_PER_ACTOR if len(queue) >= QUEUED_PER_ACTOR * len(load) else 1
             for actor, refs in load.items():
-                while len(refs) < QUEUED_PER_ACTOR and queue:
+                while len(refs) < depth and queue:
                     case, attempt = queue.popleft()
                     ref = actor.run.remote(model_ref, case.as_dict())
                     inflight[ref] = (case, attempt)
