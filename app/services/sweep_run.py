@@ -41,6 +41,9 @@ class SweepRun:
         workers: processes (process) or actors (ray); None: one per core.
         pool: a running pool to use (process); None starts one for this run.
         ray_address: a cluster to join (ray); None starts a local one.
+        nice: the scheduling niceness of the processes the run starts (its own pool's
+            workers, a local Ray's actors; a joined cluster keeps its own); None: this
+            process's. The server gives its pool's, so the live cell keeps its core.
     """
 
     model: SweepModel
@@ -50,6 +53,7 @@ class SweepRun:
     workers: int | None = None
     pool: WorkerPool | None = None
     ray_address: str | None = None
+    nice: int | None = None
 
     def stopped(self) -> bool:
         return self.should_stop is not None and self.should_stop()

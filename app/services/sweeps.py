@@ -139,6 +139,7 @@ def _execute(
                 should_stop=job.stop_event.is_set,
                 pool=st.jobs.workers if backend == "process" else None,
                 ray_address=ray_address,
+                nice=None if st.jobs.workers is None else st.jobs.workers.nice,
             ),
         )
         status = "succeeded" if count[0] >= total else "stopped"

@@ -158,6 +158,11 @@ class WorkerPool:
         return handle
 
     @property
+    def nice(self) -> int:
+        """The workers' scheduling niceness."""
+        return self._nice
+
+    @property
     def pids(self) -> list[int]:
         """Process ids of the live workers."""
         with self._lock:

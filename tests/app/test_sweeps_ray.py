@@ -8,6 +8,7 @@ SIGKILL. Skipped only when the ``ray`` extra is not installed (CI installs it).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import threading
 from pathlib import Path
@@ -74,9 +75,16 @@ def test_an_actor_killed_mid_case_costs_one_retry_then_an_error_row(local_ray, l
     design = SweepDesign.from_dict({"grid": {"amplitude_mm": [0.5], "frequency_hz": [1.0, 1.5]}})
     killed: list[int] = []
     stop = threading.Event()
-    killer = threading.Thread(
-        target=kill_busy, args=(_running_actor_pids, 2, killed, stop), daemon=True
-    )
+    niceness: set[int] = set()
+
+    def busy() -> list[int]:
+        pids = _running_actor_pids()
+        for pid in pids:
+            with contextlib.suppress(OSError):
+                niceness.add(os.getpriority(os.PRIO_PROCESS, pid))
+        return pids
+
+    killer = threading.Thread(target=kill_busy, args=(busy, 2, killed, stop), daemon=True)
     attempts: dict[int, int] = {}
     got: list[list[dict]] = []
 
@@ -102,3 +110,5 @@ def test_an_actor_killed_mid_case_costs_one_retry_then_an_error_row(local_ray, l
     assert rows[1]["outcome"] in ("success", "stopped", "failed") and attempts[1] == 1
     assert rows[1] == run_cases("serial", SweepRun(model=model, cases=[design.case(1)]))[0]
     assert not _running_actor_pids()  # the sweep's actors are gone
+    # the actors ran at this process's niceness, as a pool's workers do (Ray's own is 15)
+    assert niceness == {os.nice(0)}, niceness
