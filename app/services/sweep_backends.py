@@ -13,7 +13,6 @@ stop, and the finished ones kept.
 
 from __future__ import annotations
 
-import os
 import time
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, CancelledError
@@ -73,8 +72,9 @@ def _serial(run: SweepRun) -> list[dict[str, Any]]:
 
 def _process(run: SweepRun) -> list[dict[str, Any]]:
     own = run.pool is None
-    offset = 0 if run.nice is None else run.nice - os.nice(0)
-    pool = run.pool or WorkerPool(run.workers, nice=offset, warm="app.services.worker_tasks:warm")
+    pool = run.pool or WorkerPool(
+        run.workers, nice=run.nice_offset(), warm="app.services.worker_tasks:warm"
+    )
     rows: list[dict[str, Any]] = []
     pending: dict[Any, tuple[Case, int, Any]] = {}
 

@@ -120,20 +120,19 @@ def _stop_in_background() -> None:
         _stopping.append(thread)
 
 
-def _start_local(num_cpus: int, nice: int | None = None) -> None:
-    """Start a local Ray whose workers run at niceness ``nice`` (None: this process's), as
-    a pool's workers would. Ray's own default puts them 15 below this process, behind
-    every other process: on this 2-core machine a case then took 9-32% longer on the
-    actors than on a pool's workers in the same run (four runs; 6% on average at the
-    pool's niceness, within the machine's run-to-run noise)."""
+def _start_local(num_cpus: int, nice_offset: int = 0) -> None:
+    """Start a local Ray whose workers run ``nice_offset`` below this process (Ray adds
+    its ``worker_niceness`` to what they inherit), as a pool's workers would. Ray's own
+    default puts them 15 below this process, behind every other process: on this 2-core
+    machine a case then took 9-32% longer on the actors than on a pool's workers in the
+    same run (four runs; 6% on average at the pool's niceness, within the machine's
+    run-to-run noise)."""
     import ray
 
-    # Ray adds worker_niceness to the niceness its processes inherit from this one
-    offset = 0 if nice is None else max(0, int(nice) - os.nice(0))
     ray.init(
         num_cpus=num_cpus,
         include_dashboard=False,
-        _system_config={"worker_niceness": offset},
+        _system_config={"worker_niceness": nice_offset},
         **_QUIET,
     )
 
@@ -164,7 +163,7 @@ def _connect(run: SweepRun) -> bool:
     if address:
         ray.init(address=address, **_QUIET)
     else:
-        _start_local(run.workers or default_workers(), run.nice)
+        _start_local(run.workers or default_workers(), run.nice_offset())
     return True
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -54,6 +55,11 @@ class SweepRun:
     pool: WorkerPool | None = None
     ray_address: str | None = None
     nice: int | None = None
+
+    def nice_offset(self) -> int:
+        """How far below this process the processes the run starts are niced (``nice``
+        as an increment; a process can only lower its own priority)."""
+        return 0 if self.nice is None else max(0, self.nice - os.nice(0))
 
     def stopped(self) -> bool:
         return self.should_stop is not None and self.should_stop()
