@@ -125,8 +125,8 @@ def _start_local(num_cpus: int, nice_offset: int = 0) -> None:
     its ``worker_niceness`` to what they inherit), as a pool's workers would. Ray's own
     default puts them 15 below this process, behind every other process: on this 2-core
     machine a case then took 9-32% longer on the actors than on a pool's workers in the
-    same run (four runs; 6% on average at the pool's niceness, within the machine's
-    run-to-run noise)."""
+    same run (four runs, 18% on average); at the pool's niceness -14% to +21% (five
+    runs, 8% on average: the machine's run-to-run noise is as large as the gap)."""
     import ray
 
     ray.init(
