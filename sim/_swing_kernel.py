@@ -89,19 +89,23 @@ def swing_tick(
     extreme, or the baseline). A motion that makes no new extreme for ``settle`` s
     without reversing has settled (a shift): the tracker goes quiet there. While quiet
     the baseline follows the deviation (first order, ``base_alpha`` per tick).
-    ``active`` False (no contact: the fixture cannot move the plug) keeps it quiet.
+    ``active`` False (no contact: the fixture cannot move the plug) keeps it quiet; the
+    crossings of the reference are tracked all the same (the rise of a slow first
+    excursion is timed from its crossing, also when the plug's first contact came later).
     """
     for ax in range(3):
         if not lateral[ax] or ext[2, ax] > ext[0, ax]:
             continue
         hi, t_hi, lo, t_lo = ext[0, ax], ext[1, ax], ext[2, ax], ext[3, ax]
+        # the last crossing of the reference, in contact or not: a motion the fixture
+        # started before the plug's first contact rose from there
+        sign = 1.0 if hi + lo > 0.0 else -1.0
+        if sign != s[ax, SIGN] or (hi > 0.0 and lo < 0.0):
+            s[ax, SIGN], s[ax, T_ZERO] = sign, t
         if not active:
             s[ax, DIR], s[ax, N], s[ax, T_START] = 0.0, 0.0, t
             s[ax, BASE] = 0.5 * (hi + lo)
             continue
-        sign = 1.0 if hi + lo > 0.0 else -1.0
-        if sign != s[ax, SIGN] or (hi > 0.0 and lo < 0.0):
-            s[ax, SIGN], s[ax, T_ZERO] = sign, t
         d = s[ax, DIR]
         if d == 0.0:
             if hi - s[ax, BASE] >= reversal:

@@ -38,7 +38,9 @@ it has seen decides the estimate and how far it is trusted:
   half periods);
 - **trust 1** (half a period and a bit: two extremes): amplitude = the last
   half swing, frequency = 1 / (2 half period); or, for a slow first excursion
-  (it rose for ``slow_rise`` s or longer, a quarter period of <= 0.33 Hz),
+  (it rose for ``slow_rise`` s or longer, a quarter period of <= 0.33 Hz, timed
+  from its crossing of the reference even where the plug's first contact came
+  later, 0.3 mm into the rise with some taught references),
   the extreme's distance from the reference, which is the jack's nominal
   centre (off by at most the clearance), so that a slow vibration is judged
   before a whole swing has been seen. A half swing counts only when it passes

@@ -23,6 +23,21 @@ def _run(reference, disturbance):
 
 @pytest.mark.parametrize("freq", [0.3, 0.5, 1.0, 2.0, 4.0])
 def test_amplitude_estimate_within_15_percent_once_trusted(reference, freq):
+    _check_amplitude_estimate(reference, freq)
+
+
+def test_slow_estimate_trusted_when_the_first_contact_comes_after_the_slide_started():
+    """Taught from other demonstrations (seed 2) the plug first touches the jack's wall
+    about 0.25 s after the slide started, 0.3 mm into the rise: the rise is still timed
+    from the reference crossing, so the first excursion is judged before the latch."""
+    from learning import learn
+    from sim.demonstrator import synthesize_many
+    from sim.reference import Reference
+
+    _check_amplitude_estimate(Reference.from_model(learn(synthesize_many(6, seed=2))), 0.3)
+
+
+def _check_amplitude_estimate(reference, freq: float) -> None:
     res = _run(reference, Disturbance(kind="vibration", amplitude=0.001, frequency=freq))
     rec = res.record
     assert res.outcome == "success"
