@@ -97,13 +97,16 @@ def admittance_step(
 
 
 @njit(cache=True, nogil=True)
-def push_window(ring: np.ndarray, idx: np.ndarray, force: np.ndarray, peak: np.ndarray) -> None:
-    """Write ``force`` (3,) into the ring buffer ``ring`` (w, 3) at ``idx[0]``; advance
+def push_window(
+    ring: np.ndarray, idx: np.ndarray, force: np.ndarray, peak: np.ndarray, rt: np.ndarray
+) -> None:
+    """Write ``rt @ force`` (3,) (the base-frame force along the evaluation's axes, the
+    rows of ``rt`` (3, 3)) into the ring buffer ``ring`` (w, 3) at ``idx[0]``; advance
     ``idx[0]`` and count fills in ``idx[1]`` (saturating at w). ``peak`` (2,) keeps the
     largest |force| since the last evaluation tick and over the whole run."""
     i = idx[0]
     for j in range(3):
-        ring[i, j] = force[j]
+        ring[i, j] = rt[j, 0] * force[0] + rt[j, 1] * force[1] + rt[j, 2] * force[2]
     w = ring.shape[0]
     idx[0] = (i + 1) % w
     if idx[1] < w:

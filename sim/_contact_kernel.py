@@ -38,7 +38,7 @@ import math
 import numpy as np
 from numba import njit
 
-from sim._swing_kernel import fold_deviation
+from sim._swing_kernel import axis_component, fold_deviation
 from sim.evaluation_config import EvaluationConfig
 
 #: Grid frequencies of the fit and ticks of deviation extremes kept for its swing check.
@@ -56,16 +56,20 @@ def fold_step(
     acc: np.ndarray,
     lateral: np.ndarray,
     fit_force: float,
+    rt: np.ndarray,
 ) -> None:
     """One control-rate sample: the deviation ``tcp - x_ref`` (3,) [m] into the tick's
     extremes ``ext`` (4, 3) (as :func:`sim._swing_kernel.fold_deviation`), and, where
     the contact force (3,) [N] along a lateral axis exceeds ``fit_force``, into that
-    wall's sums ``acc`` at time ``t`` [s]."""
-    fold_deviation(tcp, x_ref, t, ext, lateral)
+    wall's sums ``acc`` at time ``t`` [s]. Positions and force are base-frame; ``rt``
+    (3, 3) turns them into the evaluation's axes."""
+    fold_deviation(tcp, x_ref, t, ext, lateral, rt)
     for ax in range(3):
-        f = force[ax]
-        if lateral[ax] and (f < -fit_force or f > fit_force):
-            d = tcp[ax] - x_ref[ax]
+        if not lateral[ax]:
+            continue
+        f = axis_component(rt, force, ax)
+        if f < -fit_force or f > fit_force:
+            d = axis_component(rt, tcp, ax) - axis_component(rt, x_ref, ax)
             w = 0 if f < 0.0 else 1
             acc[ax, w, 0] += 1.0
             acc[ax, w, 1] += t

@@ -16,7 +16,8 @@ State layout, one row per axis (``swing`` (3, N_STATE) float64):
 - ``E0..E2``, ``TE0..TE2``, ``R0..R2``: the last three confirmed extremes [m], their times
   [s] and rise times (from the last crossing of the reference) [s], newest first;
 - ``T_ZERO``, ``SIGN``: when the deviation last crossed zero (the reference) [s], and
-  its sign since.
+  its sign since;
+- ``ACTIVE``: 1 while the plug was in contact at the last tick, else 0.
 """
 
 from __future__ import annotations
@@ -26,27 +27,48 @@ from numba import njit
 
 DIR, EXT, T_EXT, BASE, T_START, N = 0, 1, 2, 3, 4, 5
 E0, TE0, R0 = 6, 9, 12
-T_ZERO, SIGN = 15, 16
-N_STATE = 17
+T_ZERO, SIGN, ACTIVE = 15, 16, 17
+N_STATE = 18
+#: Slowest mean speed [m/s] from the reference (its last crossing, or out of contact the
+#: last tick within ``reversal`` of it) to the plug's first contact for a slow first
+#: excursion's rise to be timed from there (the plug can touch
+#: the wall 0.3 mm into a slow rise, about 0.8 mm/s at 0.3 Hz and 1 mm); a slower drift
+#: is not the excursion's start (a task-parameterised reference can sit 0.06 mm off the
+#: jack's centre for seconds before the plug arrives): the rise is then timed from the
+#: contact.
+PRE_CONTACT_SPEED = 0.25e-3
 
 
 @njit(cache=True, nogil=True)
 def fold_deviation(
-    tcp: np.ndarray, x_ref: np.ndarray, t: float, ext: np.ndarray, lateral: np.ndarray
+    tcp: np.ndarray,
+    x_ref: np.ndarray,
+    t: float,
+    ext: np.ndarray,
+    lateral: np.ndarray,
+    rt: np.ndarray,
 ) -> None:
-    """Fold one deviation sample ``tcp - x_ref`` (3,) [m] at time ``t`` [s] into ``ext``
-    (4, 3): rows max, time of max, min, time of min (reset by :func:`reset_extremes`).
-    Only axes with ``lateral[ax]`` are tracked."""
+    """Fold one deviation sample ``rt @ (tcp - x_ref)`` (3,) [m] at time ``t`` [s] into
+    ``ext`` (4, 3): rows max, time of max, min, time of min (reset by
+    :func:`reset_extremes`). ``rt`` (3, 3) turns base-frame vectors into the evaluation's
+    axes. Only axes with ``lateral[ax]`` are tracked."""
     for ax in range(3):
         if not lateral[ax]:
             continue
-        d = tcp[ax] - x_ref[ax]
+        d = axis_component(rt, tcp, ax) - axis_component(rt, x_ref, ax)
         if d > ext[0, ax]:
             ext[0, ax] = d
             ext[1, ax] = t
         if d < ext[2, ax]:
             ext[2, ax] = d
             ext[3, ax] = t
+
+
+@njit(cache=True, nogil=True)
+def axis_component(rt: np.ndarray, v: np.ndarray, ax: int) -> float:
+    """Component ``ax`` of the base-frame vector ``v`` (3,) along the evaluation's axes
+    (the rows of ``rt`` (3, 3))."""
+    return rt[ax, 0] * v[0] + rt[ax, 1] * v[1] + rt[ax, 2] * v[2]
 
 
 @njit(cache=True, nogil=True)
@@ -91,7 +113,8 @@ def swing_tick(
     the baseline follows the deviation (first order, ``base_alpha`` per tick).
     ``active`` False (no contact: the fixture cannot move the plug) keeps it quiet; the
     crossings of the reference are tracked all the same (the rise of a slow first
-    excursion is timed from its crossing, also when the plug's first contact came later).
+    excursion is timed from its crossing, also when the plug's first contact came later,
+    if the deviation rose at :data:`PRE_CONTACT_SPEED` or faster meanwhile).
     """
     for ax in range(3):
         if not lateral[ax] or ext[2, ax] > ext[0, ax]:
@@ -100,12 +123,19 @@ def swing_tick(
         # the last crossing of the reference, in contact or not: a motion the fixture
         # started before the plug's first contact rose from there
         sign = 1.0 if hi + lo > 0.0 else -1.0
-        if sign != s[ax, SIGN] or (hi > 0.0 and lo < 0.0):
+        # out of contact the arm's tracking error may sit a few microns to one side: there
+        # being within ``reversal`` of the reference counts as being at it
+        at_ref = (hi > 0.0 and lo < 0.0) or (not active and max(hi, -lo) <= reversal)
+        if sign != s[ax, SIGN] or at_ref:
             s[ax, SIGN], s[ax, T_ZERO] = sign, t
+        was_active = s[ax, ACTIVE] > 0.0
+        s[ax, ACTIVE] = 1.0 if active else 0.0
         if not active:
             s[ax, DIR], s[ax, N], s[ax, T_START] = 0.0, 0.0, t
             s[ax, BASE] = 0.5 * (hi + lo)
             continue
+        if not was_active and abs(0.5 * (hi + lo)) < PRE_CONTACT_SPEED * (t - s[ax, T_ZERO]):
+            s[ax, T_ZERO] = t
         d = s[ax, DIR]
         if d == 0.0:
             if hi - s[ax, BASE] >= reversal:

@@ -103,8 +103,9 @@ from sim.evaluation_config import EvaluationConfig
 
 NONE, TRANSLATION, VIBRATION = 0, 1, 2
 CLASS_NAMES = ("none", "translation", "vibration")
-#: Base axes along which the fixture can move the jack (x, y; not the insertion axis z).
-#: The one place that says which deviation is the fixture's motion.
+#: The evaluation's axes along which the fixture can move the jack (x, y: across the
+#: opening and along the slide; not the insertion axis z). The one place that says which
+#: deviation is the fixture's motion.
 LATERAL_AXES = (True, True, False)
 
 
@@ -138,11 +139,23 @@ class Assessment:
 
 
 class ForceStateEvaluator:
-    """Streams forces and deviations at the control rate; assesses them every tick."""
+    """Streams forces and deviations at the control rate; assesses them every tick.
 
-    def __init__(self, config: EvaluationConfig, dt: float) -> None:
+    Everything it is given is in the base frame; it evaluates along ``axes`` (3, 3), a
+    rotation whose columns are its axes in the base frame: the jack frame's
+    (``R_base_jack``, :meth:`sim.cell.Cell.jack_frame`), so that a vibration along a
+    yawed jack's slide is judged along the slide, at its full amplitude (not split
+    between base x and y); None: the base axes (a jack at yaw 0). Every per-axis figure
+    of an :class:`Assessment` is along these axes.
+    """
+
+    def __init__(self, config: EvaluationConfig, dt: float, axes: np.ndarray | None = None) -> None:
         self.config = config
         self.dt = dt
+        rot = np.eye(3) if axes is None else np.asarray(axes, dtype=np.float64)
+        #: (3, 3) base frame -> the evaluation's axes (the rows are the axes)
+        self.rt = np.ascontiguousarray(rot.T)
+        self._rt2 = self.rt * self.rt
         self._w = max(1, round(config.window / dt))
         self._forces = np.zeros((self._w, 3))
         self._ring = np.zeros(2, dtype=np.int64)  # write index, samples held
@@ -169,14 +182,16 @@ class ForceStateEvaluator:
 
     def push(self, force: np.ndarray) -> None:
         """Add one control-rate force sample (3,) [N] (compiled; about a microsecond)."""
-        push_window(self._forces, self._ring, force, self._peak)
+        push_window(self._forces, self._ring, force, self._peak, self.rt)
 
     def fold(self, tcp: np.ndarray, x_ref: np.ndarray, t: float) -> None:
         """Add one control-rate TCP position and its reference (3,) [m] at ``t`` [s],
         with the force last pushed (the contact fit's wall samples)."""
-        last = self._forces[(int(self._ring[0]) - 1) % self._w]
-        walls = self.fit.contacts
-        fold_step(tcp, x_ref, last, t, self.extremes, walls, self.lateral, self.config.fit_force)
+        last_base = self.rt.T @ self._forces[(int(self._ring[0]) - 1) % self._w]
+        walls, cfg = self.fit.contacts, self.config
+        fold_step(
+            tcp, x_ref, last_base, t, self.extremes, walls, self.lateral, cfg.fit_force, self.rt
+        )
 
     def take_tick_peak(self) -> float:
         """Largest |F| [N] among the control-rate samples since the last call."""
@@ -194,8 +209,10 @@ class ForceStateEvaluator:
     ) -> Assessment:
         """Evaluate at time ``t`` [s] given the expected force (3,) [N], its standard
         deviation (3,) [N] and the TCP's deviation from its reference (3,) [m] (used
-        when no control-rate deviation was folded in since the last tick)."""
+        when no control-rate deviation was folded in since the last tick), base frame."""
         cfg = self.config
+        f_exp = self.rt @ f_exp
+        f_sigma = np.sqrt(self._rt2 @ (f_sigma * f_sigma))  # per axis, as if independent
         mean, band = np.empty(3), np.empty(3)
         prev = np.empty(3, dtype=np.int8)
         changes = np.empty(3, dtype=np.int64)
@@ -227,7 +244,7 @@ class ForceStateEvaluator:
         self._ticks += 1
         ext = self.extremes
         if ext[2, 0] > ext[0, 0] and ext[2, 1] > ext[0, 1]:  # nothing folded this tick
-            fold_deviation(deviation, np.zeros(3), t, ext, self.lateral)
+            fold_deviation(deviation, np.zeros(3), t, ext, self.lateral, self.rt)
         if self._peak[0] >= cfg.contact_force:
             self._t_contact = t
         swing_tick(

@@ -74,7 +74,10 @@ class RunSession:
         self.dt = executor.dt
         cell.reset()
         self.adm = Admittance(cfg.admittance, self.dt)
-        self.evaluator = ForceStateEvaluator(cfg.evaluation, self.dt)
+        # judged along the jack's axes (a yawed jack's slide is its y), see the evaluator
+        self.evaluator = ForceStateEvaluator(
+            cfg.evaluation, self.dt, axes=cell.jack_frame().rotation
+        )
         self.ticks = max(1, round(cfg.evaluation.period / self.dt))
         self.rec = RunRecorder(rate=cfg.record_rate, dt=self.dt)
         self._sigma = executor.ref.force_sigma
@@ -205,6 +208,7 @@ class RunSession:
         tcp = self.cell.data.site_xpos[self.cell.tcp_site]
         adm, push = self.adm, self.evaluator.push
         ext, lateral, dt = self.evaluator.extremes, self.evaluator.lateral, self.dt
+        rt = self.evaluator.rt
         walls, fit_force = self.evaluator.fit.contacts, self.cfg.evaluation.fit_force
         use_adm = self.cfg.use_admittance
 
@@ -217,7 +221,7 @@ class RunSession:
                 cmd[:] = rows[i]
                 np.negative(fexp[i], out=ff)
             push(force)
-            fold_step(tcp, rows[i], force, k[0] * dt, ext, walls, lateral, fit_force)
+            fold_step(tcp, rows[i], force, k[0] * dt, ext, walls, lateral, fit_force, rt)
             k[0] += 1
 
         return control
@@ -264,6 +268,8 @@ class RunSession:
         a = self.evaluator.assess(s.time, f_exp, sigma, s.tcp_position - x_ref)
         self.assessment = a
         if cfg.use_admittance and cfg.adapt:
+            # the class of each of the jack's axes sets R_c along its namesake base axis
+            # (the jack turns at most 30 deg from the base's axes)
             goal = np.where(
                 a.axis_class == 2,
                 cfg.admittance.rc_vibration,
@@ -297,7 +303,7 @@ class RunSession:
         if amp > ev.amplitude_threshold:
             ax = "xyz"[int(np.argmax(judged))]
             raise _Stop(
-                f"vibration amplitude {amp * 1e3:.2f} mm along {ax} above the limit "
+                f"vibration amplitude {amp * 1e3:.2f} mm along {ax} of the jack above the limit "
                 f"{ev.amplitude_limit * 1e3:g} mm"
             )
 

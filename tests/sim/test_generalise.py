@@ -131,6 +131,27 @@ def test_vibration_at_a_moved_yawed_jack_1mm_succeeds_and_2mm_stops_safely(taugh
     assert kinds.index("stop") < kinds.index("hold") < kinds.index("backed_off")
 
 
+def test_a_vibration_along_a_yawed_slide_is_judged_along_the_slide(taught):
+    """At yaw 30 deg a 1.2 mm vibration of the slide is 1.04 mm along base y: judged per
+    base axis it ran to the latch. The evaluation turns with the jack: 1.2 mm stops
+    within one period, 1.0 mm does not."""
+    _, models = taught
+    cell = Cell()
+    cell.set_fixture_pose(FixturePose.from_mm_deg(0.0, 0.0, 30.0))
+    ref = reference_for_cell(models["tp"], cell)
+    ex = Executor(cell, ref, ExecutionConfig())
+    bad = ex.run(Disturbance(kind="vibration", amplitude=0.0012, frequency=1.0))
+    s = bad.summary
+    assert bad.outcome == "stopped", s["events"]
+    assert float(s["stop_s"]) - float(s["engaged_s"]) <= 1.0  # type: ignore[arg-type]
+    assert not s["stop_too_late"]
+    stop = next(e for e in bad.record.events if e["kind"] == "stop")
+    assert "along y of the jack" in stop["reason"]
+    ok = ex.run(Disturbance(kind="vibration", amplitude=0.001, frequency=1.0))
+    assert ok.outcome == "success", ok.summary["events"]
+    assert ok.record.amplitude[:, 1].max() == pytest.approx(0.001, abs=0.1e-3)
+
+
 def test_a_model_in_other_frames_is_refused_with_the_frames(taught):
     demos, models = taught
     cell = Cell()
