@@ -9,6 +9,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from sim._swing_kernel import axis_component
+
 
 @njit(cache=True, nogil=True)
 def contact_force(ft: np.ndarray, xmat: np.ndarray, weight: np.ndarray, out: np.ndarray) -> None:
@@ -106,7 +108,7 @@ def push_window(
     largest |force| since the last evaluation tick and over the whole run."""
     i = idx[0]
     for j in range(3):
-        ring[i, j] = rt[j, 0] * force[0] + rt[j, 1] * force[1] + rt[j, 2] * force[2]
+        ring[i, j] = axis_component(rt, force, j)
     w = ring.shape[0]
     idx[0] = (i + 1) % w
     if idx[1] < w:

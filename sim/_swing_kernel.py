@@ -31,11 +31,10 @@ T_ZERO, SIGN, ACTIVE = 15, 16, 17
 N_STATE = 18
 #: Slowest mean speed [m/s] from the reference (its last crossing, or out of contact the
 #: last tick within ``reversal`` of it) to the plug's first contact for a slow first
-#: excursion's rise to be timed from there (the plug can touch
-#: the wall 0.3 mm into a slow rise, about 0.8 mm/s at 0.3 Hz and 1 mm); a slower drift
-#: is not the excursion's start (a task-parameterised reference can sit 0.06 mm off the
-#: jack's centre for seconds before the plug arrives): the rise is then timed from the
-#: contact.
+#: excursion's rise to be timed from there (the plug can touch the wall 0.3 mm into a
+#: slow rise, about 0.8 mm/s at 0.3 Hz and 1 mm); a slower drift is not the excursion's
+#: start (a task-parameterised reference can sit 0.06 mm off the jack's centre for
+#: seconds before the plug arrives): the rise is then timed from the contact.
 PRE_CONTACT_SPEED = 0.25e-3
 
 

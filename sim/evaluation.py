@@ -40,7 +40,8 @@ it has seen decides the estimate and how far it is trusted:
   half swing, frequency = 1 / (2 half period); or, for a slow first excursion
   (it rose for ``slow_rise`` s or longer, a quarter period of <= 0.33 Hz, timed
   from its crossing of the reference even where the plug's first contact came
-  later, 0.3 mm into the rise with some taught references),
+  later, 0.3 mm into the rise with some taught references, provided the deviation
+  rose at :data:`sim._swing_kernel.PRE_CONTACT_SPEED` or faster meanwhile),
   the extreme's distance from the reference, which is the jack's nominal
   centre (off by at most the clearance), so that a slow vibration is judged
   before a whole swing has been seen. A half swing counts only when it passes
