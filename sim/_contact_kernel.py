@@ -228,6 +228,10 @@ class ContactFit:
         self.lam = np.exp(-c.period / tau)
         self.period = c.period
         self._gates = (c.fit_points, c.fit_rms, c.fit_sigma, c.fit_k, c.clearance)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every wall sample (the walls' gaps have changed)."""
         #: (3, 2, 3) per-tick sums of the deviation in contact with either wall
         self.contacts = np.zeros((3, 2, 3))
         self.m = np.zeros((3, NW, 4, 4))

@@ -168,6 +168,15 @@ def swing_tick(
 
 
 @njit(cache=True, nogil=True)
+def forget_swings(s: np.ndarray, deviation: np.ndarray, lateral: np.ndarray) -> None:
+    """Make every lateral tracker quiet at ``deviation`` (3,) [m] (the evaluation's
+    axes), forgetting its confirmed extremes; the crossings of the reference are kept."""
+    for ax in range(3):
+        if lateral[ax]:
+            s[ax, DIR], s[ax, N], s[ax, BASE] = 0.0, 0.0, deviation[ax]
+
+
+@njit(cache=True, nogil=True)
 def _similar(a: float, b: float, tol: float) -> bool:
     return a > 0.0 and b > 0.0 and abs(a - b) <= tol * max(a, b)
 
@@ -204,18 +213,33 @@ def swing_estimate(
         h2 = s[ax, TE0 + 1] - s[ax, TE0 + 2] if n >= 3.0 else 0.0
         partial = abs(s[ax, EXT] - s[ax, E0])
         out_lower[ax] = 0.5 * max(partial, s1)
+        if (
+            s[ax, DIR] != 0.0
+            and s[ax, EXT] * s[ax, E0] < 0.0
+            and abs(s[ax, E0]) >= 0.5 * swing_min
+            and s[ax, T_EXT] - s[ax, T_ZERO] >= slow_rise
+        ):
+            # a slow motion that has reversed on the far side of the reference and has
+            # been rising from it for a quarter period of <= 1 / (4 slow_rise): its
+            # running extreme's distance from the reference, mid-swing
+            out_lower[ax] = max(out_lower[ax], abs(s[ax, EXT]))
+        # a slow motion's newest extreme, measured from the reference (the jack's nominal
+        # centre): the plug follows a slow jack to within a tenth of a millimetre, while
+        # an earlier extreme may be where the plug entered a displaced jack, short of the
+        # jack's extreme by up to the clearance
+        slow = abs(s[ax, E0]) if s[ax, R0] >= slow_rise else 0.0
         if n >= 3.0 and _similar(s1, s2, regular) and _similar(h1, h2, regular):
-            out_amp[ax] = 0.25 * (s1 + s2)
+            out_amp[ax] = max(0.25 * (s1 + s2), slow)
             out_freq[ax] = 1.0 / (h1 + h2) if h1 + h2 > 0.0 else 0.0
             out_trust[ax] = 2
         elif n >= 2.0 and s[ax, E0] * s[ax, E0 + 1] < 0.0:
-            # a swing through the reference (the jack's nominal centre)
-            out_amp[ax] = 0.5 * s1
+            # a swing through the reference
+            out_amp[ax] = max(0.5 * s1, slow)
             out_freq[ax] = 0.5 / h1 if h1 > 0.0 else 0.0
             out_trust[ax] = 1
-        elif s[ax, R0] >= slow_rise and (n < 2.0 or s[ax, E0] * s[ax, E0 + 1] >= 0.0):
-            # the first excursion of a slow motion, measured from the reference
-            out_amp[ax] = abs(s[ax, E0])
+        elif slow > 0.0 and (n < 2.0 or s[ax, E0] * s[ax, E0 + 1] >= 0.0):
+            # the first excursion of a slow motion
+            out_amp[ax] = slow
             out_freq[ax] = 0.25 / s[ax, R0]
             out_trust[ax] = 1
         first = abs(s[ax, E0] - s[ax, BASE]) if n < 2.0 else 0.0

@@ -49,9 +49,23 @@ it has seen decides the estimate and how far it is trusted:
   peak is half of nothing);
 - **trust 0**: nothing reported yet.
 
+At trust 1 and 2 a slow motion (its newest extreme rose ``slow_rise`` s or longer
+from the reference) is judged at least at that extreme's distance from the
+reference: the plug follows a slow jack to within a tenth of a millimetre, while
+the extreme before may be where the plug entered a jack already displaced (the
+slide started before the plug arrived), short of the jack's extreme by up to the
+clearance (1.2 mm at 0.2 Hz read 1.04-1.07 mm as a half swing).
+
 Whatever the trust, half the largest swing seen since the last extreme is a
 certain lower bound of the amplitude (``amplitude_floor``), so a growing or
-first vibration is judged mid-swing.
+first vibration is judged mid-swing; so is, for a slow motion that reversed on the
+far side of the reference and has risen from it for ``slow_rise`` s, its running
+extreme's distance from the reference (a shift never reversed: it is not judged so).
+
+The latch's click moves the plug to a new seat in the jack (up to the play
+across): :meth:`ForceStateEvaluator.reseat` then forgets the swings and the wall
+samples (a swing across the click is not the fixture's alone), keeping a reversed
+axis a vibration until a new swing is seen.
 
 The swings ride on the plug, which has play in the jack (0.2 mm clearance per
 side, and a little tilt): from 0.2 to 1 Hz the expected force holds it against
@@ -99,7 +113,15 @@ import numpy as np
 
 from sim._admittance_kernel import assess_core, push_window
 from sim._contact_kernel import ContactFit, fold_step
-from sim._swing_kernel import N_STATE, fold_deviation, reset_extremes, swing_estimate, swing_tick
+from sim._swing_kernel import (
+    N_STATE,
+    N,
+    fold_deviation,
+    forget_swings,
+    reset_extremes,
+    swing_estimate,
+    swing_tick,
+)
 from sim.evaluation_config import EvaluationConfig
 
 NONE, TRANSLATION, VIBRATION = 0, 1, 2
@@ -177,6 +199,8 @@ class ForceStateEvaluator:
         self._swing = np.zeros((3, N_STATE))
         self._base_alpha = 1.0 - math.exp(-config.period / 0.5)
         self._t_contact = -math.inf
+        self._reversed = np.zeros(3, dtype=np.bool_)  # the last tick's two-sided flags
+        self._carry = np.zeros(3, dtype=np.bool_)  # two-sided before :meth:`reseat`
         #: the wall-contact fit; ``fit.contacts``: this tick's sums of the deviation in
         #: contact with either wall (filled at the control rate by ``fold_step``)
         self.fit = ContactFit(config)
@@ -193,6 +217,16 @@ class ForceStateEvaluator:
         fold_step(
             tcp, x_ref, last_base, t, self.extremes, walls, self.lateral, cfg.fit_force, self.rt
         )
+
+    def reseat(self, deviation: np.ndarray) -> None:
+        """Forget the swings and wall samples seen so far, the trackers going quiet at the
+        TCP's deviation (3,) [m] (base frame): the latch's click moves the plug to a new
+        seat in the jack, up to the play across, so that a swing from an extreme before
+        it to one after it is not the fixture's alone (1.0 mm at 0.5 Hz read 1.10 mm)."""
+        forget_swings(self._swing, self.rt @ deviation, self.lateral)
+        self.fit.reset()
+        # a motion that had reversed stays two-sided until the tracker has seen a new swing
+        self._carry[:] = self._reversed
 
     def take_tick_peak(self) -> float:
         """Largest |F| [N] among the control-rate samples since the last call."""
@@ -278,6 +312,9 @@ class ForceStateEvaluator:
             lower,
             reversed_,
         )
+        self._carry &= self._swing[:, N] < 2.0
+        reversed_ |= self._carry
+        self._reversed[:] = reversed_
         axis_class[reversed_] = VIBRATION
         np.maximum(lower, fit_lower, out=lower)
         quiet = axis_class != VIBRATION

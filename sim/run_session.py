@@ -94,6 +94,7 @@ class RunSession:
         self.assessment: Assessment | None = None
         self._stop_reason: str | None = None
         self._peak_after_engaged = 0.0
+        self._seated = False  # the latch has clicked and the evaluator was told
         self._control = self._make_control()
         self._early_onset = self._planned_onset()
         if disturbance.kind != "none" and cfg.onset == "start":
@@ -267,6 +268,9 @@ class RunSession:
         cfg, ev, state, rec = self.cfg, self.cfg.evaluation, self.state, self.rec
         a = self.evaluator.assess(s.time, f_exp, sigma, s.tcp_position - x_ref)
         self.assessment = a
+        if s.latch and not self._seated:
+            self._seated = True
+            self.evaluator.reseat(s.tcp_position - x_ref)
         if cfg.use_admittance and cfg.adapt:
             # the class of each of the jack's axes sets R_c along its namesake base axis
             # (the jack turns at most 30 deg from the base's axes)

@@ -98,6 +98,39 @@ def test_12mm_vibration_stops_within_one_period(reference, freq):
     assert not s["stop_too_late"] and not s["latch"]
 
 
+@pytest.mark.parametrize(("freq", "phase"), [(0.2, 2.66), (0.25, 4.49)])
+def test_slow_12mm_vibration_met_at_a_displaced_jack_stops_before_the_latch(reference, freq, phase):
+    """The slide started before the plug arrived: the plug enters a jack displaced by
+    about 1 mm, so its first extreme is short of the jack's by the clearance and a half
+    swing reads 1.04-1.07 mm. The next extreme, measured from the reference while the
+    slow motion rises, is the jack's: the run stops before the latch engages."""
+    from dataclasses import replace
+
+    ex = Executor(Cell(), reference)
+    ex.config = replace(ex.config, onset_phase=phase)
+    res = ex.run(Disturbance(kind="vibration", amplitude=0.0012, frequency=freq))
+    s: dict[str, Any] = dict(res.summary)
+    assert res.outcome == "stopped", res.record.events
+    assert not s["stop_too_late"] and not s["latch"]
+
+
+def test_1mm_vibration_across_the_latch_does_not_stop():
+    """Taught from seed 4, 1.0 mm at 0.5 Hz: the latch's click moves the plug to its
+    other wall (0.3 mm); the swing from the extreme before it to the next one is not
+    the fixture's, and is forgotten at the click."""
+    from dataclasses import replace
+
+    from learning import learn
+    from sim.demonstrator import synthesize_many
+    from sim.reference import Reference
+
+    ex = Executor(Cell(), Reference.from_model(learn(synthesize_many(6, seed=4))))
+    ex.config = replace(ex.config, onset_phase=3.21)
+    res = ex.run(Disturbance(kind="vibration", amplitude=0.001, frequency=0.5))
+    assert res.outcome == "success", res.record.events
+    assert res.summary["latch"]
+
+
 def test_3mm_step_shift_is_translation_and_does_not_stop(reference):
     res = _run(reference, Disturbance(kind="shift", shift=0.003))
     assert res.outcome == "success"
