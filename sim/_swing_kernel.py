@@ -182,10 +182,18 @@ def _similar(a: float, b: float, tol: float) -> bool:
 
 
 @njit(cache=True, nogil=True)
+def _follows(rise: float, half: float, slow_rise: float, follow_rise: float) -> bool:
+    """Whether a motion that rose ``rise`` s from the reference, ``half`` s after the
+    extreme before, is slow enough to be measured from the reference."""
+    return rise >= slow_rise or (rise >= follow_rise and half >= 2.0 * follow_rise)
+
+
+@njit(cache=True, nogil=True)
 def swing_estimate(
     s: np.ndarray,
     lateral: np.ndarray,
     slow_rise: float,
+    follow_rise: float,
     swing_min: float,
     small_swing: float,
     regular: float,
@@ -197,7 +205,10 @@ def swing_estimate(
 ) -> None:
     """Amplitude [m], frequency [Hz], trust (0, 1, 2), the amplitude's certain lower
     bound [m] and the two-sided flag per axis, from the tracker state ``s`` (see
-    :mod:`sim.evaluation` for what each trust level has seen)."""
+    :mod:`sim.evaluation` for what each trust level has seen). An extreme is measured
+    from the reference when the motion to it is slow enough for the plug to follow the
+    jack: it rose ``slow_rise`` s or longer, or it rose ``follow_rise`` s or longer and
+    came ``2 follow_rise`` s or longer after the extreme before (half a period)."""
     for ax in range(3):
         out_amp[ax] = 0.0
         out_freq[ax] = 0.0
@@ -213,21 +224,22 @@ def swing_estimate(
         h2 = s[ax, TE0 + 1] - s[ax, TE0 + 2] if n >= 3.0 else 0.0
         partial = abs(s[ax, EXT] - s[ax, E0])
         out_lower[ax] = 0.5 * max(partial, s1)
+        rise = s[ax, T_EXT] - s[ax, T_ZERO]
         if (
             s[ax, DIR] != 0.0
             and s[ax, EXT] * s[ax, E0] < 0.0
             and abs(s[ax, E0]) >= 0.5 * swing_min
-            and s[ax, T_EXT] - s[ax, T_ZERO] >= slow_rise
+            and _follows(rise, s[ax, T_EXT] - s[ax, TE0], slow_rise, follow_rise)
         ):
-            # a slow motion that has reversed on the far side of the reference and has
-            # been rising from it for a quarter period of <= 1 / (4 slow_rise): its
+            # a slow motion that has reversed on the far side of the reference: its
             # running extreme's distance from the reference, mid-swing
             out_lower[ax] = max(out_lower[ax], abs(s[ax, EXT]))
         # a slow motion's newest extreme, measured from the reference (the jack's nominal
         # centre): the plug follows a slow jack to within a tenth of a millimetre, while
         # an earlier extreme may be where the plug entered a displaced jack, short of the
         # jack's extreme by up to the clearance
-        slow = abs(s[ax, E0]) if s[ax, R0] >= slow_rise else 0.0
+        half = h1 if n >= 2.0 else 0.0
+        slow = abs(s[ax, E0]) if _follows(s[ax, R0], half, slow_rise, follow_rise) else 0.0
         if n >= 3.0 and _similar(s1, s2, regular) and _similar(h1, h2, regular):
             out_amp[ax] = max(0.25 * (s1 + s2), slow)
             out_freq[ax] = 1.0 / (h1 + h2) if h1 + h2 > 0.0 else 0.0

@@ -49,23 +49,29 @@ it has seen decides the estimate and how far it is trusted:
   peak is half of nothing);
 - **trust 0**: nothing reported yet.
 
-At trust 1 and 2 a slow motion (its newest extreme rose ``slow_rise`` s or longer
-from the reference) is judged at least at that extreme's distance from the
-reference: the plug follows a slow jack to within a tenth of a millimetre, while
-the extreme before may be where the plug entered a jack already displaced (the
-slide started before the plug arrived), short of the jack's extreme by up to the
-clearance (1.2 mm at 0.2 Hz read 1.04-1.07 mm as a half swing).
+At trust 1 and 2 a motion slow enough for the plug to follow the jack is judged
+at least at its newest extreme's distance from the reference: the extreme rose
+``slow_rise`` s or longer, or ``follow_rise`` s or longer and came at least twice
+that after the extreme before (half a period: up to about 1.8 Hz). Measured over
+0.5-2 Hz, seven demonstration seeds and five onset phases, such an extreme of a
+1.0 mm vibration is at most 1.074 mm from the reference (2 Hz extremes that
+overshoot, up to 1.13 mm, rise faster). The extreme before may be where the plug
+entered a jack already displaced (the slide started before the plug arrived), or
+one near the mouth, where the plug lags the jack by 0.25 mm: the half swing from
+it falls short (1.2 mm read 1.04-1.07 mm at 0.2 Hz, 1.05 mm at 1 Hz).
 
 Whatever the trust, half the largest swing seen since the last extreme is a
 certain lower bound of the amplitude (``amplitude_floor``), so a growing or
-first vibration is judged mid-swing; so is, for a slow motion that reversed on the
-far side of the reference and has risen from it for ``slow_rise`` s, its running
-extreme's distance from the reference (a shift never reversed: it is not judged so).
+first vibration is judged mid-swing; so is, for a motion that reversed on the
+far side of the reference and is slow enough (as above, with the running
+extreme), that extreme's distance from the reference (a shift never reversed:
+it is not judged so).
 
 The latch's click moves the plug to a new seat in the jack (up to the play
 across): :meth:`ForceStateEvaluator.reseat` then forgets the swings and the wall
 samples (a swing across the click is not the fixture's alone), keeping a reversed
-axis a vibration until a new swing is seen.
+axis a vibration until a new swing is seen; the new seat is off the old one, so
+from then on the distances from the reference are not used.
 
 The swings ride on the plug, which has play in the jack (0.2 mm clearance per
 side, and a little tilt): from 0.2 to 1 Hz the expected force holds it against
@@ -199,6 +205,7 @@ class ForceStateEvaluator:
         self._swing = np.zeros((3, N_STATE))
         self._base_alpha = 1.0 - math.exp(-config.period / 0.5)
         self._t_contact = -math.inf
+        self._slow_rise, self._follow_rise = config.slow_rise, config.follow_rise
         self._reversed = np.zeros(3, dtype=np.bool_)  # the last tick's two-sided flags
         self._carry = np.zeros(3, dtype=np.bool_)  # two-sided before :meth:`reseat`
         #: the wall-contact fit; ``fit.contacts``: this tick's sums of the deviation in
@@ -225,6 +232,8 @@ class ForceStateEvaluator:
         it to one after it is not the fixture's alone (1.0 mm at 0.5 Hz read 1.10 mm)."""
         forget_swings(self._swing, self.rt @ deviation, self.lateral)
         self.fit.reset()
+        # the new seat is off the old one: the reference is no longer the jack's centre
+        self._slow_rise = self._follow_rise = math.inf
         # a motion that had reversed stays two-sided until the tracker has seen a new swing
         self._carry[:] = self._reversed
 
@@ -302,7 +311,8 @@ class ForceStateEvaluator:
         swing_estimate(
             self._swing,
             self.lateral,
-            cfg.slow_rise,
+            self._slow_rise,
+            self._follow_rise,
             cfg.swing_min,
             cfg.small_swing,
             cfg.regular,

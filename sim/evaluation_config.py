@@ -35,6 +35,8 @@ class EvaluationConfig:
         settle: a motion that makes no new extreme for this long without reversing
             has settled (a shift) [s].
         slow_rise: rise time from which a first excursion is judged from the reference [s].
+        follow_rise: rise time from which an extreme that came at least twice as long
+            after the one before (half a period) is judged from the reference [s].
         swing_min: a reversal with at least this swing (peak to peak) is a vibration [m].
         small_swing: smaller swings count as vibration when regular, from this size [m].
         regular: relative tolerance for two swings (and half periods) to agree.
@@ -73,6 +75,7 @@ class EvaluationConfig:
     reversal_fraction: float = 0.5
     settle: float = 1.5
     slow_rise: float = 0.75
+    follow_rise: float = 0.14
     swing_min: float = 0.0003
     small_swing: float = 0.00015
     regular: float = 0.35
@@ -112,6 +115,7 @@ class EvaluationConfig:
             "reversal_fraction": (self.reversal_fraction, 0.0, 1.0),
             "settle": (self.settle, 0.1, 10.0),
             "slow_rise": (self.slow_rise, 0.05, 10.0),
+            "follow_rise": (self.follow_rise, 0.01, 10.0),
             "swing_min": (self.swing_min, 1e-5, 0.01),
             "small_swing": (self.small_swing, 1e-6, 0.01),
             "regular": (self.regular, 0.0, 1.0),

@@ -114,6 +114,28 @@ def test_slow_12mm_vibration_met_at_a_displaced_jack_stops_before_the_latch(refe
     assert not s["stop_too_late"] and not s["latch"]
 
 
+@pytest.mark.parametrize(("freq", "phase"), [(1.0, 3.21), (1.5, 1.0)])
+def test_12mm_vibration_met_near_the_mouth_stops_within_a_period_and_1mm_does_not(
+    reference, freq, phase
+):
+    """The slide started before the plug arrived; its first extremes in the jack, near
+    the mouth, lag the jack's by 0.25 mm, so a half swing reads 1.05 mm for 1.2 mm.
+    Deeper the plug follows the jack to within 0.08 mm: the extremes measured from the
+    reference stop 1.2 mm within a period of engagement, and never 1.0 mm."""
+    from dataclasses import replace
+
+    ex = Executor(Cell(), reference)
+    ex.config = replace(ex.config, onset_phase=phase)
+    res = ex.run(Disturbance(kind="vibration", amplitude=0.0012, frequency=freq))
+    s: dict[str, Any] = dict(res.summary)
+    assert res.outcome == "stopped", res.record.events
+    reached = max(float(s["onset_s"]), float(s["engaged_s"]))
+    assert float(s["stop_s"]) - reached <= 1.0 / freq
+    assert not s["stop_too_late"]
+    res = ex.run(Disturbance(kind="vibration", amplitude=0.001, frequency=freq))
+    assert res.outcome == "success", res.record.events
+
+
 def test_1mm_vibration_across_the_latch_does_not_stop():
     """Taught from seed 4, 1.0 mm at 0.5 Hz: the latch's click moves the plug to its
     other wall (0.3 mm); the swing from the extreme before it to the next one is not
