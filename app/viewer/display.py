@@ -161,11 +161,9 @@ class Display:
 
     def preview_line(self) -> str:
         """The panel's line about the preview plug (where its scene node is)."""
-        pos = self.preview.position
-        if pos is None:
+        shown = self.preview.shown_at()
+        if shown is None:
             return "preview plug: learn or pick a model"
+        at, duration, pos = shown
         x, y, z = (pos * 1e3).round(1)
-        return (
-            f"preview plug: t = {self.preview.at:.2f} s of {self.preview.duration:.2f} s "
-            f"at ({x:.1f}, {y:.1f}, {z:.1f}) mm"
-        )
+        return f"preview plug: t = {at:.2f} s of {duration:.2f} s at ({x:.1f}, {y:.1f}, {z:.1f}) mm"

@@ -105,6 +105,16 @@ class ReferencePreview:
         node = self._node
         return None if node is None else np.asarray(node.position, dtype=float)
 
+    def shown_at(self) -> tuple[float, float, np.ndarray] | None:
+        """The time shown [s], the reference's span [s] and where the node is drawn (3,)
+        [m], read together (a scrub moves the time and the node under the same lock), or
+        None when no reference is shown."""
+        with self._lock:
+            node = self._node
+            if node is None:
+                return None
+            return self.at, self.duration, np.asarray(node.position, dtype=float)
+
     def show(self, t: np.ndarray, position: np.ndarray, wxyz: np.ndarray) -> None:
         """Show the plug at the start of the reference ``position`` (n, 3) [m] sampled at
         ``t`` (n,) [s], oriented ``wxyz`` (4,) (the TCP's orientation)."""
