@@ -69,9 +69,12 @@ it is not judged so).
 
 The latch's click moves the plug to a new seat in the jack (up to the play
 across): :meth:`ForceStateEvaluator.reseat` then forgets the swings and the wall
-samples (a swing across the click is not the fixture's alone), keeping a reversed
-axis a vibration until a new swing is seen; the new seat is off the old one, so
-from then on the distances from the reference are not used.
+samples (a swing across the click is not the fixture's alone); the new seat is off
+the old one, so from then on the distances from the reference are not used.
+
+An axis whose motion has reversed stays a vibration for the rest of the run (also
+after its tracker settled or was reseated): a two-sided motion is never a
+translation once it has reversed.
 
 The swings ride on the plug, which has play in the jack (0.2 mm clearance per
 side, and a little tilt): from 0.2 to 1 Hz the expected force holds it against
@@ -121,7 +124,6 @@ from sim._admittance_kernel import assess_core, push_window
 from sim._contact_kernel import ContactFit, fold_step
 from sim._swing_kernel import (
     N_STATE,
-    N,
     fold_deviation,
     forget_swings,
     reset_extremes,
@@ -206,8 +208,8 @@ class ForceStateEvaluator:
         self._base_alpha = 1.0 - math.exp(-config.period / 0.5)
         self._t_contact = -math.inf
         self._slow_rise, self._follow_rise = config.slow_rise, config.follow_rise
-        self._reversed = np.zeros(3, dtype=np.bool_)  # the last tick's two-sided flags
-        self._carry = np.zeros(3, dtype=np.bool_)  # two-sided before :meth:`reseat`
+        #: per axis: the motion has reversed (two-sided) at some tick of this run
+        self.reversed = np.zeros(3, dtype=np.bool_)
         #: the wall-contact fit; ``fit.contacts``: this tick's sums of the deviation in
         #: contact with either wall (filled at the control rate by ``fold_step``)
         self.fit = ContactFit(config)
@@ -234,8 +236,6 @@ class ForceStateEvaluator:
         self.fit.reset()
         # the new seat is off the old one: the reference is no longer the jack's centre
         self._slow_rise = self._follow_rise = math.inf
-        # a motion that had reversed stays two-sided until the tracker has seen a new swing
-        self._carry[:] = self._reversed
 
     def take_tick_peak(self) -> float:
         """Largest |F| [N] among the control-rate samples since the last call."""
@@ -322,10 +322,8 @@ class ForceStateEvaluator:
             lower,
             reversed_,
         )
-        self._carry &= self._swing[:, N] < 2.0
-        reversed_ |= self._carry
-        self._reversed[:] = reversed_
-        axis_class[reversed_] = VIBRATION
+        self.reversed |= reversed_  # once two-sided, never a translation again
+        axis_class[self.reversed] = VIBRATION
         np.maximum(lower, fit_lower, out=lower)
         quiet = axis_class != VIBRATION
         amp[quiet], freq[quiet], trust[quiet], lower[quiet] = 0.0, 0.0, 0, 0.0

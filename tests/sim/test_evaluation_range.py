@@ -172,6 +172,21 @@ def test_slow_two_sided_motion_is_vibration_once_it_reversed(reference):
     assert not np.any(cls[first_vib:] == 1)
 
 
+def test_two_sided_motion_stays_vibration_across_the_latch():
+    """Taught from seed 1, 0.8 mm at 0.2 Hz: the motion reverses before the latch; after
+    the latch's click (the trackers start again) the axis is still a vibration."""
+    from learning import learn
+    from sim.demonstrator import synthesize_many
+    from sim.reference import Reference
+
+    ref = Reference.from_model(learn(synthesize_many(6, seed=1)))
+    res = _run(ref, Disturbance(kind="vibration", amplitude=0.0008, frequency=0.2))
+    cls = res.record.axis_class[:, 1]
+    first_vib = np.argmax(cls == 2)
+    assert cls[first_vib] == 2 and res.record.t[first_vib] < res.summary["latch_s"]
+    assert not np.any(cls[first_vib:] != 2)
+
+
 def test_stop_after_the_latch_is_reported_too_late(reference):
     cfg = EvaluationConfig()
     assert cfg.amplitude_threshold == pytest.approx(0.0011)
