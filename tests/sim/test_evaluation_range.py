@@ -14,11 +14,26 @@ import pytest
 
 from sim import Cell, Disturbance
 from sim.evaluation import EvaluationConfig
-from sim.execution import Executor
+from sim.execution import ExecutionConfig, Executor
+
+
+def _executor(reference, onset_phase: float | None = None) -> Executor:
+    """An executor on a fresh cell; ``onset_phase``: the vibration's phase when the plug
+    engages (the slide starts early, before the plug arrives)."""
+    return Executor(Cell(), reference, ExecutionConfig(onset_phase=onset_phase))
 
 
 def _run(reference, disturbance):
-    return Executor(Cell(), reference).run(disturbance)
+    return _executor(reference).run(disturbance)
+
+
+def _taught_from(seed: int):
+    """The reference learned from six scripted demonstrations of another ``seed``."""
+    from learning import learn
+    from sim.demonstrator import synthesize_many
+    from sim.reference import Reference
+
+    return Reference.from_model(learn(synthesize_many(6, seed=seed)))
 
 
 @pytest.mark.parametrize("freq", [0.3, 0.5, 1.0, 2.0, 4.0])
@@ -30,11 +45,7 @@ def test_slow_estimate_trusted_when_the_first_contact_comes_after_the_slide_star
     """Taught from other demonstrations (seed 2) the plug first touches the jack's wall
     about 0.25 s after the slide started, 0.3 mm into the rise: the rise is still timed
     from the reference crossing, so the first excursion is judged before the latch."""
-    from learning import learn
-    from sim.demonstrator import synthesize_many
-    from sim.reference import Reference
-
-    _check_amplitude_estimate(Reference.from_model(learn(synthesize_many(6, seed=2))), 0.3)
+    _check_amplitude_estimate(_taught_from(2), 0.3)
 
 
 def _check_amplitude_estimate(reference, freq: float) -> None:
@@ -104,11 +115,9 @@ def test_slow_12mm_vibration_met_at_a_displaced_jack_stops_before_the_latch(refe
     about 1 mm, so its first extreme is short of the jack's by the clearance and a half
     swing reads 1.04-1.07 mm. The next extreme, measured from the reference while the
     slow motion rises, is the jack's: the run stops before the latch engages."""
-    from dataclasses import replace
-
-    ex = Executor(Cell(), reference)
-    ex.config = replace(ex.config, onset_phase=phase)
-    res = ex.run(Disturbance(kind="vibration", amplitude=0.0012, frequency=freq))
+    res = _executor(reference, phase).run(
+        Disturbance(kind="vibration", amplitude=0.0012, frequency=freq)
+    )
     s: dict[str, Any] = dict(res.summary)
     assert res.outcome == "stopped", res.record.events
     assert not s["stop_too_late"] and not s["latch"]
@@ -122,10 +131,7 @@ def test_12mm_vibration_met_near_the_mouth_stops_within_a_period_and_1mm_does_no
     the mouth, lag the jack's by 0.25 mm, so a half swing reads 1.05 mm for 1.2 mm.
     Deeper the plug follows the jack to within 0.08 mm: the extremes measured from the
     reference stop 1.2 mm within a period of engagement, and never 1.0 mm."""
-    from dataclasses import replace
-
-    ex = Executor(Cell(), reference)
-    ex.config = replace(ex.config, onset_phase=phase)
+    ex = _executor(reference, phase)
     res = ex.run(Disturbance(kind="vibration", amplitude=0.0012, frequency=freq))
     s: dict[str, Any] = dict(res.summary)
     assert res.outcome == "stopped", res.record.events
@@ -140,15 +146,9 @@ def test_1mm_vibration_across_the_latch_does_not_stop():
     """Taught from seed 4, 1.0 mm at 0.5 Hz: the latch's click moves the plug to its
     other wall (0.3 mm); the swing from the extreme before it to the next one is not
     the fixture's, and is forgotten at the click."""
-    from dataclasses import replace
-
-    from learning import learn
-    from sim.demonstrator import synthesize_many
-    from sim.reference import Reference
-
-    ex = Executor(Cell(), Reference.from_model(learn(synthesize_many(6, seed=4))))
-    ex.config = replace(ex.config, onset_phase=3.21)
-    res = ex.run(Disturbance(kind="vibration", amplitude=0.001, frequency=0.5))
+    res = _executor(_taught_from(4), 3.21).run(
+        Disturbance(kind="vibration", amplitude=0.001, frequency=0.5)
+    )
     assert res.outcome == "success", res.record.events
     assert res.summary["latch"]
 
@@ -175,12 +175,7 @@ def test_slow_two_sided_motion_is_vibration_once_it_reversed(reference):
 def test_two_sided_motion_stays_vibration_across_the_latch():
     """Taught from seed 1, 0.8 mm at 0.2 Hz: the motion reverses before the latch; after
     the latch's click (the trackers start again) the axis is still a vibration."""
-    from learning import learn
-    from sim.demonstrator import synthesize_many
-    from sim.reference import Reference
-
-    ref = Reference.from_model(learn(synthesize_many(6, seed=1)))
-    res = _run(ref, Disturbance(kind="vibration", amplitude=0.0008, frequency=0.2))
+    res = _run(_taught_from(1), Disturbance(kind="vibration", amplitude=0.0008, frequency=0.2))
     cls = res.record.axis_class[:, 1]
     first_vib = np.argmax(cls == 2)
     assert cls[first_vib] == 2 and res.record.t[first_vib] < res.summary["latch_s"]
