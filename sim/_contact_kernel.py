@@ -6,9 +6,10 @@ Between contacts the plug floats inside the clearance and its deviation says
 little about the jack. So every 1 kHz step :func:`fold_step` folds, per lateral
 axis, the deviation samples taken in contact with either wall (the contact
 force along that axis above ``fit_force``, its sign naming the wall) into
-per-tick sums; once per evaluation tick :func:`contact_tick` turns each wall's
-sums into one point (mean time, mean deviation) and adds it, with exponential
-forgetting, to the normal equations of the model
+sums of ``SUB`` samples each (2 ms); once per evaluation tick
+:func:`contact_tick` turns each of those sums into one point (mean time, mean
+deviation) and adds it, with exponential forgetting, to the normal equations of
+the model
 
     d(t) = a sin(w t) + b cos(w t) + o_wall
 
@@ -24,8 +25,8 @@ clearance (the plug is inside the jack, so its swing cannot be much smaller).
 
 Array layout, per axis ``ax`` (rows of a lateral axis only are used):
 
-- ``acc`` (3, 2, 3): per wall (0: force < 0, 1: force > 0) the tick's sample
-  count, sum of times [s] and sum of deviations [m];
+- ``acc`` (3, 2, NB, 3): per wall (0: force < 0, 1: force > 0) and point of the
+  tick, its sample count, sum of times [s] and sum of deviations [m];
 - ``m`` (3, NW, 4, 4), ``rhs`` (3, NW, 4), ``yy`` (3, NW): the forgetting normal
   equations per grid frequency;
 - ``ring`` (3, NR, 2), ``pos`` (1,): the last NR ticks' deviation max and min [m].
@@ -44,6 +45,10 @@ from sim.evaluation_config import EvaluationConfig
 #: Grid frequencies of the fit and ticks of deviation extremes kept for its swing check.
 NW = 40
 NR = 128
+#: Control-rate samples per point of a wall (2 ms at 1 kHz), and points per wall and
+#: tick (the last one takes the tick's remaining samples).
+SUB = 2
+NB = 8
 
 
 @njit(cache=True, nogil=True)
@@ -71,9 +76,12 @@ def fold_step(
         if f < -fit_force or f > fit_force:
             d = axis_component(rt, tcp, ax) - axis_component(rt, x_ref, ax)
             w = 0 if f < 0.0 else 1
-            acc[ax, w, 0] += 1.0
-            acc[ax, w, 1] += t
-            acc[ax, w, 2] += d
+            b = 0
+            while b < NB - 1 and acc[ax, w, b, 0] >= SUB:
+                b += 1
+            acc[ax, w, b, 0] += 1.0
+            acc[ax, w, b, 1] += t
+            acc[ax, w, b, 2] += d
 
 
 @njit(cache=True, nogil=True)
@@ -157,24 +165,26 @@ def contact_tick(
                     m[ax, j, r, c] *= lj
             yy[ax, j] *= lj
         for w in range(2):
-            n = acc[ax, w, 0]
-            if n <= 0.0:
-                continue
-            tm = acc[ax, w, 1] / n
-            ym = acc[ax, w, 2] / n
-            acc[ax, w, 0] = 0.0
-            acc[ax, w, 1] = 0.0
-            acc[ax, w, 2] = 0.0
-            for j in range(omega.shape[0]):
-                x[0] = math.sin(omega[j] * tm)
-                x[1] = math.cos(omega[j] * tm)
-                x[2] = 1.0 if w == 0 else 0.0
-                x[3] = 1.0 - x[2]
-                for r in range(4):
-                    rhs[ax, j, r] += x[r] * ym
-                    for c in range(4):
-                        m[ax, j, r, c] += x[r] * x[c]
-                yy[ax, j] += ym * ym
+            for b in range(NB):
+                n = acc[ax, w, b, 0]
+                if n <= 0.0:
+                    break  # the points fill in order
+                tm = acc[ax, w, b, 1] / n
+                ym = acc[ax, w, b, 2] / n
+                q = n / SUB  # the point's weight: its share of SUB samples
+                acc[ax, w, b, 0] = 0.0
+                acc[ax, w, b, 1] = 0.0
+                acc[ax, w, b, 2] = 0.0
+                for j in range(omega.shape[0]):
+                    x[0] = math.sin(omega[j] * tm)
+                    x[1] = math.cos(omega[j] * tm)
+                    x[2] = 1.0 if w == 0 else 0.0
+                    x[3] = 1.0 - x[2]
+                    for r in range(4):
+                        rhs[ax, j, r] += q * x[r] * ym
+                        for c in range(4):
+                            m[ax, j, r, c] += q * x[r] * x[c]
+                    yy[ax, j] += q * ym * ym
         best, best_rms, best_amp, best_sd = -1, np.inf, 0.0, 0.0
         for j in range(omega.shape[0]):
             mj = m[ax, j]
@@ -218,7 +228,8 @@ class ContactFit:
     ``fit_*`` fields (and ``clearance``, ``period``) of an
     :class:`~sim.evaluation_config.EvaluationConfig`: a geometric grid of NW
     frequencies from ``fit_min_hz`` to ``fit_max_hz``, forgetting over ``fit_memory``
-    periods (at least ``fit_memory_min`` s) per grid frequency, one point per tick."""
+    periods (at least ``fit_memory_min`` s) per grid frequency, one point per ``SUB``
+    samples in contact."""
 
     def __init__(self, config: EvaluationConfig) -> None:
         c = config
@@ -232,8 +243,8 @@ class ContactFit:
 
     def reset(self) -> None:
         """Forget every wall sample (the walls' gaps have changed)."""
-        #: (3, 2, 3) per-tick sums of the deviation in contact with either wall
-        self.contacts = np.zeros((3, 2, 3))
+        #: (3, 2, NB, 3) this tick's sums of the deviation in contact with either wall
+        self.contacts = np.zeros((3, 2, NB, 3))
         self.m = np.zeros((3, NW, 4, 4))
         self.rhs = np.zeros((3, NW, 4))
         self.yy = np.zeros((3, NW))

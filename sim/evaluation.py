@@ -86,24 +86,26 @@ first half swing of 1.05 mm, 1.0 mm at 4 Hz reads up to 1.09 mm).
 So a second estimate uses only the samples taken while the plug touches a side
 wall (``fit_force`` along the axis, its sign naming the wall): there the plug
 sits at the jack's position plus that wall's fixed gap. A sinusoid with one
-free offset per wall is fitted to those samples (one point per wall and tick,
+free offset per wall is fitted to those samples (one point per 2 ms of contact,
 forgetting older ones over ``fit_memory`` periods, at least ``fit_memory_min``
 s) over a frequency grid of ``fit_min_hz``-``fit_max_hz``
-(:mod:`sim._contact_kernel`); the gaps need not be known. It needs wall contacts
-on both sides (``fit_points`` points in all: at 2-5 Hz the bursts of two to
-three strokes, about 0.5-1 period), a residual below ``fit_rms``, a best
+(:mod:`sim._contact_kernel`); the gaps need not be known. At 2-5 Hz a wall's
+contact is often an impact of 10-20 ms that launches the plug: one point per tick
+made one or two of it, too few in the first period for a bound within 0.1 mm (a
+1.2 mm vibration at 3 Hz was judged after 1.14 periods). It needs wall contacts
+on both sides (``fit_points`` points in all), a residual below ``fit_rms``, a best
 frequency inside the grid, and an amplitude no larger than half the deviation's
 swing over the last period plus ``clearance``. Its amplitude minus ``fit_k``
 standard deviations (the residual floored at ``fit_sigma``) raises
-``amplitude_floor``. Measured over 0.2-5 Hz and seven onset phases
-(``scripts/stop_table.py``), the fitted amplitude is within about +-0.05 mm of
-the jack's at 2-5 Hz once trusted; with the grid from 1.8 Hz the judged estimate
-for 1.0 mm reaches 1.099 mm at most (2 Hz: the grid's low end is its weak part; from
+``amplitude_floor``. Measured over 0.2-5 Hz, seven demonstration seeds and five
+onset phases (``scripts/stop_table.py``), the fitted amplitude is within about
++-0.05 mm of the jack's at 2-5 Hz once trusted; with the grid from 1.8 Hz the bound
+for 1.0 mm reaches 1.063 mm at most (2 Hz: the grid's low end is its weak part; from
 1.2 or 1.5 Hz the fit stopped 1.0 mm at 1.5 or 1.75 Hz, where the plug still rests on
 one wall).
 When the play shifts within the first period (right after engagement, at 2-3
-Hz, the gaps change by up to 0.1 mm as the plug goes deeper) the residual
-stays high and the fit is not trusted.
+Hz, the gaps change by up to 0.1 mm as the plug goes deeper) the residual can
+stay high and the fit is not trusted.
 
 The safety stop acts on trust >= 1 estimates, and on the floor, above
 ``amplitude_limit + amplitude_margin / 2``: the resolution band is

@@ -87,17 +87,7 @@ def test_1mm_vibration_never_stops(reference, freq):
     assert res.record.amplitude.max() <= EvaluationConfig().amplitude_threshold
 
 
-_LATE_3HZ = (
-    "known miss: at 3 Hz the first swing of the plug inside the clearance reads about "
-    "1.05 mm for 1.2 mm, and the wall-contact fit is not trusted in that first period "
-    "(the gaps shift as the plug goes deeper), so the stop comes after 1.14 periods "
-    "(scripts/stop_table.py)"
-)
-
-
-@pytest.mark.parametrize(
-    "freq", [0.25, pytest.param(3.0, marks=pytest.mark.xfail(strict=True, reason=_LATE_3HZ)), 5.0]
-)
+@pytest.mark.parametrize("freq", [0.25, 3.0, 5.0])
 def test_12mm_vibration_stops_within_one_period(reference, freq):
     """1.2 mm, the top of the resolution band: a stop within one period of the moment
     the vibration reaches the plug, before the latch engages."""
