@@ -5,11 +5,9 @@ at the jack's position plus a fixed gap: the wall's side of the clearance.
 Between contacts the plug floats inside the clearance and its deviation says
 little about the jack. So every 1 kHz step :func:`fold_step` folds, per lateral
 axis, the deviation samples taken in contact with either wall (the contact
-force along that axis above ``fit_force``, its sign naming the wall) into
-sums of ``SUB`` samples each (2 ms); once per evaluation tick
-:func:`contact_tick` turns each of those sums into one point (mean time, mean
-deviation) and adds it, with exponential forgetting, to the normal equations of
-the model
+force along that axis above ``fit_force``, its sign naming the wall) into the
+tick's points, one per sample; once per evaluation tick :func:`contact_tick`
+adds them, with exponential forgetting, to the normal equations of the model
 
     d(t) = a sin(w t) + b cos(w t) + o_wall
 
@@ -45,10 +43,9 @@ from sim.evaluation_config import EvaluationConfig
 #: Grid frequencies of the fit and ticks of deviation extremes kept for its swing check.
 NW = 40
 NR = 128
-#: Control-rate samples per point of a wall (2 ms at 1 kHz), and points per wall and
-#: tick (the last one takes the tick's remaining samples).
-SUB = 2
-NB = 8
+#: Points per wall and tick: one per control-rate sample (a tick longer than NB samples
+#: averages the rest into the last point, which weighs as many samples as it holds).
+NB = 10
 
 
 @njit(cache=True, nogil=True)
@@ -77,7 +74,7 @@ def fold_step(
             d = axis_component(rt, tcp, ax) - axis_component(rt, x_ref, ax)
             w = 0 if f < 0.0 else 1
             b = 0
-            while b < NB - 1 and acc[ax, w, b, 0] >= SUB:
+            while b < NB - 1 and acc[ax, w, b, 0] > 0.0:
                 b += 1
             acc[ax, w, b, 0] += 1.0
             acc[ax, w, b, 1] += t
@@ -171,7 +168,7 @@ def contact_tick(
                     break  # the points fill in order
                 tm = acc[ax, w, b, 1] / n
                 ym = acc[ax, w, b, 2] / n
-                q = n / SUB  # the point's weight: its share of SUB samples
+                q = n  # the point's weight: its samples
                 acc[ax, w, b, 0] = 0.0
                 acc[ax, w, b, 1] = 0.0
                 acc[ax, w, b, 2] = 0.0
@@ -228,8 +225,8 @@ class ContactFit:
     ``fit_*`` fields (and ``clearance``, ``period``) of an
     :class:`~sim.evaluation_config.EvaluationConfig`: a geometric grid of NW
     frequencies from ``fit_min_hz`` to ``fit_max_hz``, forgetting over ``fit_memory``
-    periods (at least ``fit_memory_min`` s) per grid frequency, one point per ``SUB``
-    samples in contact."""
+    periods (at least ``fit_memory_min`` s) per grid frequency, one point per sample
+    in contact."""
 
     def __init__(self, config: EvaluationConfig) -> None:
         c = config

@@ -86,7 +86,7 @@ first half swing of 1.05 mm, 1.0 mm at 4 Hz reads up to 1.09 mm).
 So a second estimate uses only the samples taken while the plug touches a side
 wall (``fit_force`` along the axis, its sign naming the wall): there the plug
 sits at the jack's position plus that wall's fixed gap. A sinusoid with one
-free offset per wall is fitted to those samples (one point per 2 ms of contact,
+free offset per wall is fitted to those samples (every 1 kHz sample a point,
 forgetting older ones over ``fit_memory`` periods, at least ``fit_memory_min``
 s) over a frequency grid of ``fit_min_hz``-``fit_max_hz``
 (:mod:`sim._contact_kernel`); the gaps need not be known. At 2-5 Hz a wall's
@@ -100,7 +100,7 @@ standard deviations (the residual floored at ``fit_sigma``) raises
 ``amplitude_floor``. Measured over 0.2-5 Hz, seven demonstration seeds and five
 onset phases (``scripts/stop_table.py``), the fitted amplitude is within about
 +-0.05 mm of the jack's at 2-5 Hz once trusted; with the grid from 1.8 Hz the bound
-for 1.0 mm reaches 1.063 mm at most (2 Hz: the grid's low end is its weak part; from
+for 1.0 mm reaches 1.072 mm at most (2 Hz: the grid's low end is its weak part; from
 1.2 or 1.5 Hz the fit stopped 1.0 mm at 1.5 or 1.75 Hz, where the plug still rests on
 one wall).
 When the play shifts within the first period (right after engagement, at 2-3

@@ -54,7 +54,8 @@ class EvaluationConfig:
         fit_max_hz: highest frequency of the grid [Hz].
         fit_memory: the fit's forgetting time in periods of each grid frequency,
         fit_memory_min: and at least this long [s].
-        fit_points: smallest forgetting-weighted number of wall points to fit.
+        fit_points: smallest forgetting-weighted number of wall points to fit (one
+            point per control-rate sample in contact).
         fit_rms: largest residual [m] of a trusted fit.
         fit_sigma: floor of the residual [m] that scales its amplitude's uncertainty.
         fit_k: the fit's lower bound is its amplitude minus this many standard deviations.

@@ -5,8 +5,9 @@ Figures (one JSON object):
         evaluation window, deviation extremes for the swing tracker) [us], timed
         by calling it as the control loop does, in contact.
     evaluation_us_per_step: the force-state evaluation at 100 Hz (states, classes,
-        swing tracker, amplitude and frequency), amortised over the 10 control
-        steps of each tick [us], on a vibrating deviation.
+        swing tracker, wall-contact fit, amplitude and frequency), amortised over
+        the 10 control steps of each tick [us], on a 3 Hz swing with every sample in
+        wall contact (the fit's worst case).
     overhead_us: their sum (goal <= 10 us).
     run_rtf: sim seconds per wall second of a whole run (1 mm 1 Hz vibration).
     experiment_vibration_s: wall time of the vibration experiment (3 frequencies
@@ -22,6 +23,7 @@ import numpy as np
 
 from app.commands._report import print_figures
 from sim import Cell, Disturbance, straight_insertion
+from sim.evaluation import ForceStateEvaluator
 from sim.execution import Executor
 from sim.experiments import vibration_experiment
 from sim.reference import Reference
@@ -61,17 +63,30 @@ def measure() -> dict[str, float]:
     st = cell.state()
     zero = np.zeros(3)
     ticks = 2000
-    ev = session.evaluator
-    ev.push(np.array([0.0, 0.0, 1.0]))  # in contact: the swing tracker runs
-    # a 1 mm, 1 Hz swing along y, one sample per tick (the worst case folds 10 more)
-    devs = [np.array([0.0, 1e-3 * np.sin(2 * np.pi * 0.01 * k), 0.0]) for k in range(ticks)]
+    # A 1 mm, 3 Hz swing along y at the control rate, the plug on one wall and then the
+    # other for each half period (17 ticks): every sample feeds the wall-contact fit,
+    # its worst case. Only the once-per-tick assessment is timed here; the per-step fold
+    # is part of the outer loop above.
+    per_tick = session.ticks
+    walls = [np.array([0.0, side, 1.0]) for side in (-1.0, 1.0)]
+    steps = np.arange(ticks * per_tick) * (0.01 / per_tick)
+    devs = [np.array([0.0, 1e-3 * np.sin(2 * np.pi * 3.0 * t), 0.0]) for t in steps]
 
-    def ticks_once() -> None:
+    def ticks_once() -> float:
+        ev = ForceStateEvaluator(session.evaluator.config, session.dt)
+        spent = 0.0
         for k in range(ticks):
-            ev.fold(devs[k], zero, st.time + k * 0.01)
-            ev.assess(st.time + k * 0.01, zero, zero, devs[k])
+            ev.push(walls[(k // 17) % 2])
+            for i in range(per_tick):
+                j = k * per_tick + i
+                ev.fold(devs[j], zero, st.time + float(steps[j]))
+            t_tick = st.time + (k + 1) * 0.01
+            t0 = time.perf_counter()
+            ev.assess(t_tick, zero, zero, devs[(k + 1) * per_tick - 1])
+            spent += time.perf_counter() - t0
+        return spent
 
-    t_eval = _best(ticks_once)
+    t_eval = min(ticks_once() for _ in range(5))
     eval_us = t_eval / ticks / session.ticks * 1e6
     t0 = time.perf_counter()
     res = Executor(Cell(), reference).run(
