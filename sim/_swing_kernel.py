@@ -14,10 +14,14 @@ State layout, one row per axis (``swing`` (3, N_STATE) float64):
 - ``T_START``: when the motion in progress left the previous extreme or the baseline [s];
 - ``N``: confirmed extremes since the tracker was last quiet;
 - ``E0..E2``, ``TE0..TE2``, ``R0..R2``: the last three confirmed extremes [m], their times
-  [s] and rise times (from the last crossing of the reference) [s], newest first;
+  [s] and rise times (from the last crossing of the reference before each) [s], newest
+  first;
 - ``T_ZERO``, ``SIGN``: when the deviation last crossed zero (the reference) [s], and
   its sign since;
-- ``ACTIVE``: 1 while the plug was in contact at the last tick, else 0.
+- ``ACTIVE``: 1 while the plug was in contact at the last tick, else 0;
+- ``T_RISE``: the last crossing before the running extreme [s] (its rise starts there:
+  the deviation may cross the reference again, on its way back, before the extreme
+  is confirmed).
 """
 
 from __future__ import annotations
@@ -27,8 +31,8 @@ from numba import njit
 
 DIR, EXT, T_EXT, BASE, T_START, N = 0, 1, 2, 3, 4, 5
 E0, TE0, R0 = 6, 9, 12
-T_ZERO, SIGN, ACTIVE = 15, 16, 17
-N_STATE = 18
+T_ZERO, SIGN, ACTIVE, T_RISE = 15, 16, 17, 18
+N_STATE = 19
 #: Slowest mean speed [m/s] from the reference (its last crossing, or out of contact the
 #: last tick within ``reversal`` of it) to the plug's first contact for a slow first
 #: excursion's rise to be timed from there (the plug can touch the wall 0.3 mm into a
@@ -85,7 +89,7 @@ def _confirm(s: np.ndarray, ax: int) -> None:
         s[ax, R0 + j] = s[ax, R0 + j - 1]
     s[ax, E0] = s[ax, EXT]
     s[ax, TE0] = s[ax, T_EXT]
-    s[ax, R0] = s[ax, T_EXT] - s[ax, T_ZERO]
+    s[ax, R0] = s[ax, T_EXT] - s[ax, T_RISE]
     s[ax, N] += 1.0
     s[ax, T_START] = s[ax, T_EXT]
 
@@ -139,8 +143,10 @@ def swing_tick(
         if d == 0.0:
             if hi - s[ax, BASE] >= reversal:
                 s[ax, DIR], s[ax, EXT], s[ax, T_EXT] = 1.0, hi, t_hi
+                s[ax, T_RISE] = s[ax, T_ZERO]
             elif s[ax, BASE] - lo >= reversal:
                 s[ax, DIR], s[ax, EXT], s[ax, T_EXT] = -1.0, lo, t_lo
+                s[ax, T_RISE] = s[ax, T_ZERO]
             else:
                 s[ax, BASE] += base_alpha * (0.5 * (hi + lo) - s[ax, BASE])
                 s[ax, T_START] = t
@@ -149,17 +155,21 @@ def swing_tick(
         if d > 0.0:
             if hi > s[ax, EXT]:
                 s[ax, EXT], s[ax, T_EXT] = hi, t_hi
+                s[ax, T_RISE] = s[ax, T_ZERO]
             back = s[ax, EXT] - lo if t_lo >= s[ax, T_EXT] else 0.0  # a min after the max
             if back >= max(reversal, fraction * abs(s[ax, EXT] - anchor)):
                 _confirm(s, ax)
                 s[ax, DIR], s[ax, EXT], s[ax, T_EXT] = -1.0, lo, t_lo
+                s[ax, T_RISE] = s[ax, T_ZERO]
         else:
             if lo < s[ax, EXT]:
                 s[ax, EXT], s[ax, T_EXT] = lo, t_lo
+                s[ax, T_RISE] = s[ax, T_ZERO]
             back = hi - s[ax, EXT] if t_hi >= s[ax, T_EXT] else 0.0
             if back >= max(reversal, fraction * abs(s[ax, EXT] - anchor)):
                 _confirm(s, ax)
                 s[ax, DIR], s[ax, EXT], s[ax, T_EXT] = 1.0, hi, t_hi
+                s[ax, T_RISE] = s[ax, T_ZERO]
         if t - s[ax, T_EXT] > settle:
             s[ax, DIR] = 0.0
             s[ax, N] = 0.0
@@ -224,7 +234,7 @@ def swing_estimate(
         h2 = s[ax, TE0 + 1] - s[ax, TE0 + 2] if n >= 3.0 else 0.0
         partial = abs(s[ax, EXT] - s[ax, E0])
         out_lower[ax] = 0.5 * max(partial, s1)
-        rise = s[ax, T_EXT] - s[ax, T_ZERO]
+        rise = s[ax, T_EXT] - s[ax, T_RISE]
         if (
             s[ax, DIR] != 0.0
             and s[ax, EXT] * s[ax, E0] < 0.0

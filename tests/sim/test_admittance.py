@@ -1,4 +1,5 @@
-"""The admittance law matches its closed-form response; the evaluation's parameters validate."""
+"""The admittance law matches its closed-form response; the evaluation's parameters
+validate; the swing tracker times each extreme's rise."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import numpy as np
 import pytest
 
 from sim import InvalidParameter
+from sim._swing_kernel import R0, N
 from sim.admittance import Admittance, AdmittanceConfig
 from sim.evaluation import EvaluationConfig, ForceStateEvaluator
 
@@ -108,3 +110,24 @@ def test_evaluator_classifies_synthetic_swings_and_offsets() -> None:
         if kind == "vibration":
             assert last.frequency[1] == pytest.approx(1.0, rel=0.1)
             assert last.amplitude[1] == pytest.approx(0.0008, rel=0.1)
+
+
+@pytest.mark.parametrize("freq", [0.5, 2.0])
+def test_each_confirmed_extreme_keeps_its_rise_from_the_crossing_before_it(freq) -> None:
+    """A centred swing crosses the reference on its way back just as its extreme is
+    confirmed (half the swing back): the extreme's rise is still timed from the
+    crossing before it, a quarter period (it read about zero or below)."""
+    dt, cfg = 0.001, EvaluationConfig()
+    ev = ForceStateEvaluator(cfg, dt)
+    zero, rises, seen = np.zeros(3), [], 0.0
+    for k in range(int(3.0 / freq / dt)):
+        t = k * dt
+        ev.push(np.array([0.0, 0.0, 1.0]))  # in contact: the tracker runs
+        ev.fold(np.array([0.0, 0.001 * np.sin(2 * np.pi * freq * t), 0.0]), zero, t)
+        if k % 10 == 9:
+            ev.assess(t, zero, zero, zero)
+            if ev._swing[1, N] > seen:  # noqa: SLF001
+                seen = ev._swing[1, N]  # noqa: SLF001
+                rises.append(float(ev._swing[1, R0]))  # noqa: SLF001
+    assert len(rises) >= 4
+    assert np.allclose(rises, 0.25 / freq, atol=0.02), rises
