@@ -167,8 +167,7 @@ def contact_tick(
                 if n <= 0.0:
                     break  # the points fill in order
                 tm = acc[ax, w, b, 1] / n
-                ym = acc[ax, w, b, 2] / n
-                q = n  # the point's weight: its samples
+                ym = acc[ax, w, b, 2] / n  # a point weighs as many samples as it holds
                 acc[ax, w, b, 0] = 0.0
                 acc[ax, w, b, 1] = 0.0
                 acc[ax, w, b, 2] = 0.0
@@ -178,10 +177,10 @@ def contact_tick(
                     x[2] = 1.0 if w == 0 else 0.0
                     x[3] = 1.0 - x[2]
                     for r in range(4):
-                        rhs[ax, j, r] += q * x[r] * ym
+                        rhs[ax, j, r] += n * x[r] * ym
                         for c in range(4):
-                            m[ax, j, r, c] += q * x[r] * x[c]
-                    yy[ax, j] += q * ym * ym
+                            m[ax, j, r, c] += n * x[r] * x[c]
+                    yy[ax, j] += n * ym * ym
         best, best_rms, best_amp, best_sd = -1, np.inf, 0.0, 0.0
         for j in range(omega.shape[0]):
             mj = m[ax, j]

@@ -95,6 +95,13 @@ def _confirm(s: np.ndarray, ax: int) -> None:
 
 
 @njit(cache=True, nogil=True)
+def _extreme(s: np.ndarray, ax: int, value: float, t: float) -> None:
+    """A new running extreme ``value`` [m] at ``t`` [s]; its rise starts at the last
+    crossing of the reference, kept with it (``T_RISE``)."""
+    s[ax, EXT], s[ax, T_EXT], s[ax, T_RISE] = value, t, s[ax, T_ZERO]
+
+
+@njit(cache=True, nogil=True)
 def swing_tick(
     s: np.ndarray,
     ext: np.ndarray,
@@ -142,11 +149,11 @@ def swing_tick(
         d = s[ax, DIR]
         if d == 0.0:
             if hi - s[ax, BASE] >= reversal:
-                s[ax, DIR], s[ax, EXT], s[ax, T_EXT] = 1.0, hi, t_hi
-                s[ax, T_RISE] = s[ax, T_ZERO]
+                s[ax, DIR] = 1.0
+                _extreme(s, ax, hi, t_hi)
             elif s[ax, BASE] - lo >= reversal:
-                s[ax, DIR], s[ax, EXT], s[ax, T_EXT] = -1.0, lo, t_lo
-                s[ax, T_RISE] = s[ax, T_ZERO]
+                s[ax, DIR] = -1.0
+                _extreme(s, ax, lo, t_lo)
             else:
                 s[ax, BASE] += base_alpha * (0.5 * (hi + lo) - s[ax, BASE])
                 s[ax, T_START] = t
@@ -154,22 +161,20 @@ def swing_tick(
         anchor = s[ax, E0] if s[ax, N] > 0 else s[ax, BASE]
         if d > 0.0:
             if hi > s[ax, EXT]:
-                s[ax, EXT], s[ax, T_EXT] = hi, t_hi
-                s[ax, T_RISE] = s[ax, T_ZERO]
+                _extreme(s, ax, hi, t_hi)
             back = s[ax, EXT] - lo if t_lo >= s[ax, T_EXT] else 0.0  # a min after the max
             if back >= max(reversal, fraction * abs(s[ax, EXT] - anchor)):
                 _confirm(s, ax)
-                s[ax, DIR], s[ax, EXT], s[ax, T_EXT] = -1.0, lo, t_lo
-                s[ax, T_RISE] = s[ax, T_ZERO]
+                s[ax, DIR] = -1.0
+                _extreme(s, ax, lo, t_lo)
         else:
             if lo < s[ax, EXT]:
-                s[ax, EXT], s[ax, T_EXT] = lo, t_lo
-                s[ax, T_RISE] = s[ax, T_ZERO]
+                _extreme(s, ax, lo, t_lo)
             back = hi - s[ax, EXT] if t_hi >= s[ax, T_EXT] else 0.0
             if back >= max(reversal, fraction * abs(s[ax, EXT] - anchor)):
                 _confirm(s, ax)
-                s[ax, DIR], s[ax, EXT], s[ax, T_EXT] = 1.0, hi, t_hi
-                s[ax, T_RISE] = s[ax, T_ZERO]
+                s[ax, DIR] = 1.0
+                _extreme(s, ax, hi, t_hi)
         if t - s[ax, T_EXT] > settle:
             s[ax, DIR] = 0.0
             s[ax, N] = 0.0

@@ -87,7 +87,7 @@ def measure() -> dict[str, float]:
         return spent
 
     t_eval = min(ticks_once() for _ in range(5))
-    eval_us = t_eval / ticks / session.ticks * 1e6
+    eval_us = t_eval / ticks / per_tick * 1e6
     t0 = time.perf_counter()
     res = Executor(Cell(), reference).run(
         Disturbance(kind="vibration", amplitude=0.001, frequency=1.0)
