@@ -5,28 +5,45 @@ at the jack's position plus a fixed gap: the wall's side of the clearance.
 Between contacts the plug floats inside the clearance and its deviation says
 little about the jack. So every 1 kHz step :func:`fold_step` folds, per lateral
 axis, the deviation samples taken in contact with either wall (the contact
-force along that axis above ``fit_force``, its sign naming the wall) into the
-tick's points, one per sample; once per evaluation tick :func:`contact_tick`
-adds them, with exponential forgetting, to the normal equations of the model
+force along that axis above the band's force threshold, its sign naming the
+wall) into the tick's points, one per sample; once per evaluation tick
+:func:`contact_tick` adds them, with exponential forgetting, to the normal
+equations of the model
 
     d(t) = a sin(w t) + b cos(w t) + o_wall
 
 for every angular frequency ``w`` of a fixed grid (the two wall offsets
 ``o_+``, ``o_-`` are free: the gaps need not be known). The grid frequency with
-the smallest residual wins; its amplitude ``hypot(a, b)`` minus ``k`` standard
-deviations (from the normal matrix, with a floor on the residual) is a lower
-bound of the jack's amplitude that :mod:`sim.evaluation` lets the safety stop
-act on. It is trusted only when both walls have given points, the residual is
-small, the best frequency is inside the grid (not at an edge) and the amplitude
-does not exceed half the deviation's swing over the last period plus the
-clearance (the plug is inside the jack, so its swing cannot be much smaller).
+the smallest residual is the fit's; each frequency's amplitude ``hypot(a, b)``
+minus ``k`` standard deviations (from the normal matrix, with a floor on the
+residual) bounds the jack's amplitude at that frequency, and the lower bound that
+:mod:`sim.evaluation` lets the safety stop act on is the smallest of these over
+every grid frequency whose residual is within ``ratio`` of the best's (the
+frequency and the amplitude trade off while few contacts are in: a 1.0 mm
+vibration at 1.5 Hz, 0.7 periods in, fits best at 1.41 Hz with 1.16 mm). It is
+trusted only when both walls have given points, the residual is small, none of
+those frequencies is at an edge of the grid and the best amplitude does not
+exceed half the deviation's swing over the last period plus the clearance (the
+plug is inside the jack, so its swing cannot be much smaller).
 
-Array layout, per axis ``ax`` (rows of a lateral axis only are used):
+Two bands, each with its own grid, force threshold and ``ratio``, are fitted side
+by side; the larger trusted bound counts:
 
-- ``acc`` (3, 2, NB, 3): per wall (0: force < 0, 1: force > 0) and point of the
-  tick, its sample count, sum of times [s] and sum of deviations [m];
-- ``m`` (3, NW, 4, 4), ``rhs`` (3, NW, 4), ``yy`` (3, NW): the forgetting normal
-  equations per grid frequency;
+- band 0 (``fit_*``, 1.8-6 Hz, 0.3 N, the best frequency alone): at 2-5 Hz a wall's
+  contact is mostly an impact of 10-20 ms, 1-8 N, that launches the plug;
+- band 1 (``low_fit_*``, 1.3-2.6 Hz, 1 N, within 25 %): at 1.4-2 Hz the plug is
+  dragged along by one wall, then the other, too fast to follow the jack but in
+  contact for much of the swing. The latch's tab is a spring on the +y side: while
+  it is pressed, its 0.3-0.8 N push holds the plug at no fixed gap (the deviation
+  moved 0.18 mm in 0.16 s against it, and 1.0 mm at 1.5 Hz fitted as 1.13 mm);
+  above 1 N the contacts are the walls'.
+
+Array layout, per band and axis ``ax`` (rows of a lateral axis only are used):
+
+- ``acc`` (NBAND, 3, 2, NB, 3): per wall (0: force < 0, 1: force > 0) and point of
+  the tick, its sample count, sum of times [s] and sum of deviations [m];
+- ``m`` (NBAND, 3, NW, 4, 4), ``rhs`` (NBAND, 3, NW, 4), ``yy`` (NBAND, 3, NW): the
+  forgetting normal equations per grid frequency;
 - ``ring`` (3, NR, 2), ``pos`` (1,): the last NR ticks' deviation max and min [m].
 """
 
@@ -46,6 +63,9 @@ NR = 128
 #: Points per wall and tick: one per control-rate sample (a tick longer than NB samples
 #: averages the rest into the last point, which weighs as many samples as it holds).
 NB = 10
+#: Frequency bands, each with its own grid, force threshold and fit: 0 the impacts of
+#: 2-5 Hz, 1 the drags of 1.4-2 Hz (module docstring).
+NBAND = 2
 
 
 @njit(cache=True, nogil=True)
@@ -57,28 +77,30 @@ def fold_step(
     ext: np.ndarray,
     acc: np.ndarray,
     lateral: np.ndarray,
-    fit_force: float,
+    fit_force: np.ndarray,
     rt: np.ndarray,
 ) -> None:
     """One control-rate sample: the deviation ``tcp - x_ref`` (3,) [m] into the tick's
-    extremes ``ext`` (4, 3) (as :func:`sim._swing_kernel.fold_deviation`), and, where
-    the contact force (3,) [N] along a lateral axis exceeds ``fit_force``, into that
-    wall's sums ``acc`` at time ``t`` [s]. Positions and force are base-frame; ``rt``
-    (3, 3) turns them into the evaluation's axes."""
+    extremes ``ext`` (4, 3) (as :func:`sim._swing_kernel.fold_deviation`), and, per band,
+    where the contact force (3,) [N] along a lateral axis exceeds the band's
+    ``fit_force`` (NBAND,), into that wall's sums ``acc`` at time ``t`` [s]. Positions
+    and force are base-frame; ``rt`` (3, 3) turns them into the evaluation's axes."""
     fold_deviation(tcp, x_ref, t, ext, lateral, rt)
     for ax in range(3):
         if not lateral[ax]:
             continue
         f = axis_component(rt, force, ax)
-        if f < -fit_force or f > fit_force:
-            d = axis_component(rt, tcp, ax) - axis_component(rt, x_ref, ax)
-            w = 0 if f < 0.0 else 1
+        d = axis_component(rt, tcp, ax) - axis_component(rt, x_ref, ax)
+        w = 0 if f < 0.0 else 1
+        for band in range(NBAND):
+            if abs(f) <= fit_force[band]:
+                continue
             b = 0
-            while b < NB - 1 and acc[ax, w, b, 0] > 0.0:
+            while b < NB - 1 and acc[band, ax, w, b, 0] > 0.0:
                 b += 1
-            acc[ax, w, b, 0] += 1.0
-            acc[ax, w, b, 1] += t
-            acc[ax, w, b, 2] += d
+            acc[band, ax, w, b, 0] += 1.0
+            acc[band, ax, w, b, 1] += t
+            acc[band, ax, w, b, 2] += d
 
 
 @njit(cache=True, nogil=True)
@@ -109,6 +131,60 @@ def _solve4(m: np.ndarray, v: np.ndarray, out: np.ndarray, low: np.ndarray) -> b
 
 
 @njit(cache=True, nogil=True)
+def _band_bound(
+    m: np.ndarray,
+    rhs: np.ndarray,
+    min_points: float,
+    rms_max: float,
+    sigma_floor: float,
+    k_sigma: float,
+    ratio: float,
+    work: np.ndarray,
+) -> tuple[int, float, float]:
+    """The best grid frequency of one band and axis (normal equations ``m`` (NW, 4, 4),
+    ``rhs`` (NW, 4); residual sums already in ``work[0]``), its amplitude [m] and the
+    lower bound [m] over every grid frequency whose residual is within ``ratio`` of the
+    best's; (-1, 0, 0) when not trusted (too few points either side, residual above
+    ``rms_max``, or a frequency the residual cannot rule out at the grid's edge)."""
+    nw = m.shape[0]
+    th, z, jac, low = np.empty(4), np.empty(4), np.zeros(4), np.zeros((4, 4))
+    best, best_rms = -1, np.inf
+    for j in range(nw):
+        work[1, j] = np.inf
+        mj = m[j]
+        n0, n1 = mj[2, 2], mj[3, 3]
+        if n0 < 2.0 or n1 < 2.0 or n0 + n1 < min_points:
+            continue
+        if not _solve4(mj, rhs[j], th, low):
+            continue
+        ss = work[0, j]
+        for r in range(4):
+            ss -= th[r] * rhs[j, r]
+        amp = math.hypot(th[0], th[1])
+        if amp <= 0.0:
+            continue
+        rms = math.sqrt(max(ss, 0.0) / max(n0 + n1 - 4.0, 0.5))
+        jac[0], jac[1] = th[0] / amp, th[1] / amp
+        _solve4(mj, jac, z, low)
+        var = jac[0] * z[0] + jac[1] * z[1]
+        work[1, j], work[2, j] = rms, amp
+        work[3, j] = amp - k_sigma * max(rms, sigma_floor) * math.sqrt(max(var, 0.0))
+        if rms < best_rms:
+            best, best_rms = j, rms
+    if best < 0 or best_rms > rms_max:
+        return -1, 0.0, 0.0
+    # the frequency and the amplitude trade off while few contacts are in: the bound
+    # holds for every grid frequency the residual cannot rule out
+    bound = np.inf
+    for j in range(nw):
+        if work[1, j] <= ratio * best_rms:
+            if j == 0 or j == nw - 1:
+                return -1, 0.0, 0.0
+            bound = min(bound, work[3, j])
+    return best, work[2, best], bound
+
+
+@njit(cache=True, nogil=True)
 def contact_tick(
     acc: np.ndarray,
     m: np.ndarray,
@@ -126,22 +202,20 @@ def contact_tick(
     sigma_floor: float,
     k_sigma: float,
     clearance: float,
+    ratio: np.ndarray,
     out_amp: np.ndarray,
     out_freq: np.ndarray,
     out_lower: np.ndarray,
 ) -> None:
-    """Advance the fit of every lateral axis by one tick of ``tick`` s: the tick's
-    extremes into the ring, the walls' points into the normal equations (forgetting
-    ``lam`` per grid frequency ``omega`` [rad/s]), then the best fit. Writes the
-    trusted amplitude [m], frequency [Hz] and lower bound [m] per axis (0 when not
-    trusted); see the module docstring for the gates."""
+    """Advance the fit of every band and lateral axis by one tick of ``tick`` s: the
+    tick's extremes into the ring, the walls' points into the normal equations
+    (forgetting ``lam`` per band and grid frequency ``omega`` [rad/s]), then each band's
+    bound. Writes, per axis, the largest trusted lower bound [m] and that band's
+    amplitude [m] and frequency [Hz] (0 when no band is trusted); see the module
+    docstring for the gates."""
     p = int(pos[0]) % NR
     pos[0] = p + 1
-    x = np.empty(4)
-    th = np.empty(4)
-    z = np.empty(4)
-    jac = np.zeros(4)
-    low = np.zeros((4, 4))
+    work = np.empty((4, NW))
     for ax in range(3):
         out_amp[ax] = 0.0
         out_freq[ax] = 0.0
@@ -154,96 +228,108 @@ def contact_tick(
         else:
             ring[ax, p, 0] = -np.inf
             ring[ax, p, 1] = np.inf
-        for j in range(omega.shape[0]):
-            lj = lam[j]
-            for r in range(4):
-                rhs[ax, j, r] *= lj
-                for c in range(4):
-                    m[ax, j, r, c] *= lj
-            yy[ax, j] *= lj
-        for w in range(2):
-            for b in range(NB):
-                n = acc[ax, w, b, 0]
-                if n <= 0.0:
-                    break  # the points fill in order
-                tm = acc[ax, w, b, 1] / n
-                ym = acc[ax, w, b, 2] / n  # a point weighs as many samples as it holds
-                acc[ax, w, b, 0] = 0.0
-                acc[ax, w, b, 1] = 0.0
-                acc[ax, w, b, 2] = 0.0
-                for j in range(omega.shape[0]):
-                    x[0] = math.sin(omega[j] * tm)
-                    x[1] = math.cos(omega[j] * tm)
-                    x[2] = 1.0 if w == 0 else 0.0
-                    x[3] = 1.0 - x[2]
-                    for r in range(4):
-                        rhs[ax, j, r] += n * x[r] * ym
-                        for c in range(4):
-                            m[ax, j, r, c] += n * x[r] * x[c]
-                    yy[ax, j] += n * ym * ym
-        best, best_rms, best_amp, best_sd = -1, np.inf, 0.0, 0.0
-        for j in range(omega.shape[0]):
-            mj = m[ax, j]
-            n0, n1 = mj[2, 2], mj[3, 3]
-            if n0 < 2.0 or n1 < 2.0 or n0 + n1 < min_points:
+        for band in range(NBAND):
+            _add_points(
+                acc[band, ax], m[band, ax], rhs[band, ax], yy[band, ax], omega[band], lam[band]
+            )
+            for j in range(NW):
+                work[0, j] = yy[band, ax, j]
+            best, amp, bound = _band_bound(
+                m[band, ax],
+                rhs[band, ax],
+                min_points,
+                rms_max,
+                sigma_floor,
+                k_sigma,
+                ratio[band],
+                work,
+            )
+            if best < 0 or bound <= out_lower[ax]:
                 continue
-            if not _solve4(mj, rhs[ax, j], th, low):
+            freq = omega[band, best] / (2.0 * math.pi)
+            span = min(NR, max(1, int(round(1.0 / (freq * tick)))))
+            hi, lo = -np.inf, np.inf
+            for q in range(span):
+                e = ring[ax, (p - q) % NR]
+                hi = max(hi, e[0])
+                lo = min(lo, e[1])
+            if not hi > lo or amp > 0.5 * (hi - lo) + clearance:
                 continue
-            ss = yy[ax, j]
-            for r in range(4):
-                ss -= th[r] * rhs[ax, j, r]
-            rms = math.sqrt(max(ss, 0.0) / max(n0 + n1 - 4.0, 0.5))
-            if rms < best_rms:
-                amp = math.hypot(th[0], th[1])
-                if amp <= 0.0:
-                    continue
-                jac[0], jac[1] = th[0] / amp, th[1] / amp
-                _solve4(mj, jac, z, low)
-                var = jac[0] * z[0] + jac[1] * z[1]
-                sig = max(rms, sigma_floor)
-                best, best_rms, best_amp = j, rms, amp
-                best_sd = sig * math.sqrt(max(var, 0.0))
-        if best <= 0 or best >= omega.shape[0] - 1 or best_rms > rms_max:
-            continue
-        freq = omega[best] / (2.0 * math.pi)
-        span = min(NR, max(1, int(round(1.0 / (freq * tick)))))
-        hi, lo = -np.inf, np.inf
-        for q in range(span):
-            e = ring[ax, (p - q) % NR]
-            hi = max(hi, e[0])
-            lo = min(lo, e[1])
-        if not hi > lo or best_amp > 0.5 * (hi - lo) + clearance:
-            continue
-        out_amp[ax] = best_amp
-        out_freq[ax] = freq
-        out_lower[ax] = max(0.0, best_amp - k_sigma * best_sd)
+            out_amp[ax] = amp
+            out_freq[ax] = freq
+            out_lower[ax] = max(0.0, bound)
+
+
+@njit(cache=True, nogil=True)
+def _add_points(
+    acc: np.ndarray,
+    m: np.ndarray,
+    rhs: np.ndarray,
+    yy: np.ndarray,
+    omega: np.ndarray,
+    lam: np.ndarray,
+) -> None:
+    """Forget (``lam`` per grid frequency ``omega``), then add the tick's wall points
+    ``acc`` (2, NB, 3) to the normal equations ``m`` (NW, 4, 4), ``rhs`` (NW, 4) and the
+    sums of squares ``yy`` (NW,) of one band and axis; empties ``acc``."""
+    x = np.empty(4)
+    for j in range(NW):
+        lj = lam[j]
+        for r in range(4):
+            rhs[j, r] *= lj
+            for c in range(4):
+                m[j, r, c] *= lj
+        yy[j] *= lj
+    for w in range(2):
+        for b in range(NB):
+            n = acc[w, b, 0]
+            if n <= 0.0:
+                break  # the points fill in order
+            tm = acc[w, b, 1] / n
+            ym = acc[w, b, 2] / n  # a point weighs as many samples as it holds
+            acc[w, b, 0] = 0.0
+            acc[w, b, 1] = 0.0
+            acc[w, b, 2] = 0.0
+            for j in range(NW):
+                x[0] = math.sin(omega[j] * tm)
+                x[1] = math.cos(omega[j] * tm)
+                x[2] = 1.0 if w == 0 else 0.0
+                x[3] = 1.0 - x[2]
+                for r in range(4):
+                    rhs[j, r] += n * x[r] * ym
+                    for c in range(4):
+                        m[j, r, c] += n * x[r] * x[c]
+                yy[j] += n * ym * ym
 
 
 class ContactFit:
     """The fit's arrays for one evaluator, and its once-per-tick call, set up from the
-    ``fit_*`` fields (and ``clearance``, ``period``) of an
-    :class:`~sim.evaluation_config.EvaluationConfig`: a geometric grid of NW
-    frequencies from ``fit_min_hz`` to ``fit_max_hz``, forgetting over ``fit_memory``
-    periods (at least ``fit_memory_min`` s) per grid frequency, one point per sample
-    in contact."""
+    ``fit_*`` and ``low_fit_*`` fields (and ``clearance``, ``period``) of an
+    :class:`~sim.evaluation_config.EvaluationConfig`: per band a geometric grid of NW
+    frequencies, forgetting over ``fit_memory`` periods (at least ``fit_memory_min`` s)
+    per grid frequency, one point per sample in contact."""
 
     def __init__(self, config: EvaluationConfig) -> None:
         c = config
-        freqs = np.geomspace(c.fit_min_hz, c.fit_max_hz, NW)
+        bands = ((c.fit_min_hz, c.fit_max_hz), (c.low_fit_min_hz, c.low_fit_max_hz))
+        freqs = np.array([np.geomspace(lo, hi, NW) for lo, hi in bands])
         self.omega = 2.0 * math.pi * freqs
         tau = np.maximum(np.maximum(c.fit_memory / freqs, c.fit_memory_min), c.period)
         self.lam = np.exp(-c.period / tau)
         self.period = c.period
+        #: (NBAND,) per band, |F| along a lateral axis [N] above which a sample is a point
+        self.forces = np.array([c.fit_force, c.low_fit_force])
+        self._ratio = np.array([1.0, c.low_fit_ratio])
         self._gates = (c.fit_points, c.fit_rms, c.fit_sigma, c.fit_k, c.clearance)
         self.reset()
 
     def reset(self) -> None:
         """Forget every wall sample (the walls' gaps have changed)."""
-        #: (3, 2, NB, 3) this tick's sums of the deviation in contact with either wall
-        self.contacts = np.zeros((3, 2, NB, 3))
-        self.m = np.zeros((3, NW, 4, 4))
-        self.rhs = np.zeros((3, NW, 4))
-        self.yy = np.zeros((3, NW))
+        #: (NBAND, 3, 2, NB, 3) this tick's sums of the deviation in contact with a wall
+        self.contacts = np.zeros((NBAND, 3, 2, NB, 3))
+        self.m = np.zeros((NBAND, 3, NW, 4, 4))
+        self.rhs = np.zeros((NBAND, 3, NW, 4))
+        self.yy = np.zeros((NBAND, 3, NW))
         self.ring = np.zeros((3, NR, 2))
         self.ring[:, :, 0] = -np.inf
         self.ring[:, :, 1] = np.inf
@@ -274,6 +360,7 @@ class ContactFit:
             sigma,
             k,
             clearance,
+            self._ratio,
             self.amplitude,
             self.frequency,
             self.lower,

@@ -224,9 +224,9 @@ class ForceStateEvaluator:
         """Add one control-rate TCP position and its reference (3,) [m] at ``t`` [s],
         with the force last pushed (the contact fit's wall samples)."""
         last_base = self.rt.T @ self._forces[(int(self._ring[0]) - 1) % self._w]
-        walls, cfg = self.fit.contacts, self.config
+        fit = self.fit
         fold_step(
-            tcp, x_ref, last_base, t, self.extremes, walls, self.lateral, cfg.fit_force, self.rt
+            tcp, x_ref, last_base, t, self.extremes, fit.contacts, self.lateral, fit.forces, self.rt
         )
 
     def reseat(self, deviation: np.ndarray) -> None:

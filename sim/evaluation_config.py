@@ -59,6 +59,15 @@ class EvaluationConfig:
         fit_rms: largest residual [m] of a trusted fit.
         fit_sigma: floor of the residual [m] that scales its amplitude's uncertainty.
         fit_k: the fit's lower bound is its amplitude minus this many standard deviations.
+        low_fit_min_hz: lowest frequency of the contact fit's second band [Hz] (1.4-2 Hz,
+            where the plug is dragged by one wall, then the other; its edge is never
+            trusted either),
+        low_fit_max_hz: and its highest [Hz] (band 0 takes over above it).
+        low_fit_force: the second band's ``fit_force`` [N]: above the latch tab's spring
+            push (0.3-0.8 N while pressed), which holds the plug at no fixed gap.
+        low_fit_ratio: the second band's bound holds for every grid frequency whose
+            residual is within this factor of the best's (its first contacts leave the
+            frequency open); band 0 uses its best frequency alone.
     """
 
     band_min: tuple[float, float, float] = (0.15, 0.15, 1.0)
@@ -92,6 +101,10 @@ class EvaluationConfig:
     fit_rms: float = 0.00004
     fit_sigma: float = 0.00003
     fit_k: float = 2.0
+    low_fit_min_hz: float = 1.3
+    low_fit_max_hz: float = 2.6
+    low_fit_force: float = 1.0
+    low_fit_ratio: float = 1.25
 
     @property
     def amplitude_threshold(self) -> float:
@@ -132,12 +145,18 @@ class EvaluationConfig:
             "fit_rms": (self.fit_rms, 0.0, 0.005),
             "fit_sigma": (self.fit_sigma, 0.0, 0.005),
             "fit_k": (self.fit_k, 0.0, 10.0),
+            "low_fit_min_hz": (self.low_fit_min_hz, 0.05, 20.0),
+            "low_fit_max_hz": (self.low_fit_max_hz, 0.1, 50.0),
+            "low_fit_force": (self.low_fit_force, 0.0, 50.0),
+            "low_fit_ratio": (self.low_fit_ratio, 1.0, 10.0),
         }
         for name, (v, lo, hi) in checks.items():
             if not (isinstance(v, int | float) and math.isfinite(v) and lo <= v <= hi):
                 raise InvalidParameter(f"{name} must be within [{lo:g}, {hi:g}], got {v}")
         if self.fit_max_hz < 2.0 * self.fit_min_hz:
             raise InvalidParameter("fit_max_hz must be at least twice fit_min_hz")
+        if self.low_fit_max_hz < 2.0 * self.low_fit_min_hz:
+            raise InvalidParameter("low_fit_max_hz must be at least twice low_fit_min_hz")
         if self.window > self.history:
             raise InvalidParameter("window must not be longer than history")
         if not 1 <= self.vibration_changes <= 100:

@@ -210,7 +210,7 @@ class RunSession:
         adm, push = self.adm, self.evaluator.push
         ext, lateral, dt = self.evaluator.extremes, self.evaluator.lateral, self.dt
         rt = self.evaluator.rt
-        walls, fit_force = self.evaluator.fit.contacts, self.cfg.evaluation.fit_force
+        walls, fit_force = self.evaluator.fit.contacts, self.evaluator.fit.forces
         use_adm = self.cfg.use_admittance
 
         def control() -> None:
