@@ -55,10 +55,15 @@ at least at its newest extreme's distance from the reference: the extreme rose
 that after the extreme before (half a period: up to about 1.8 Hz). Measured over
 0.5-2 Hz, seven demonstration seeds and five onset phases, such an extreme of a
 1.0 mm vibration is at most 1.074 mm from the reference (2 Hz extremes that
-overshoot, up to 1.13 mm, rise faster). The extreme before may be where the plug
-entered a jack already displaced (the slide started before the plug arrived), or
-one near the mouth, where the plug lags the jack by 0.25 mm: the half swing from
-it falls short (1.2 mm read 1.04-1.07 mm at 0.2 Hz, 1.05 mm at 1 Hz).
+overshoot, up to 1.13 mm, rise faster); taught from seed 9, one at 0.8 Hz read
+1.104 mm, where the latch's tab pressed the plug onto the wall the jack was moving
+towards (a run that stops). A margin of 0.025 mm on these distances removed that stop
+but left 1.2 mm met at a displaced jack at 0.2 Hz unstopped before the latch (its
+extreme read 1.107 mm): one extreme cannot resolve the band better than that. The
+extreme before may be where the plug entered a jack already displaced (the slide
+started before the plug arrived), or one near the mouth, where the plug lags the
+jack by 0.25 mm: the half swing from it falls short (1.2 mm read 1.04-1.07 mm at
+0.2 Hz, 1.05 mm at 1 Hz).
 
 Whatever the trust, half the largest swing seen since the last extreme is a
 certain lower bound of the amplitude (``amplitude_floor``), so a growing or
@@ -84,27 +89,36 @@ extremes miss the jack's by up to the play (a 1.2 mm vibration at 3 Hz shows a
 first half swing of 1.05 mm, 1.0 mm at 4 Hz reads up to 1.09 mm).
 
 So a second estimate uses only the samples taken while the plug touches a side
-wall (``fit_force`` along the axis, its sign naming the wall): there the plug
-sits at the jack's position plus that wall's fixed gap. A sinusoid with one
-free offset per wall is fitted to those samples (every 1 kHz sample a point,
-forgetting older ones over ``fit_memory`` periods, at least ``fit_memory_min``
-s) over a frequency grid of ``fit_min_hz``-``fit_max_hz``
-(:mod:`sim._contact_kernel`); the gaps need not be known. At 2-5 Hz a wall's
-contact is often an impact of 10-20 ms that launches the plug: one point per tick
-made one or two of it, too few in the first period for a bound within 0.1 mm (a
-1.2 mm vibration at 3 Hz was judged after 1.14 periods). It needs wall contacts
-on both sides (``fit_points`` points in all), a residual below ``fit_rms``, a best
-frequency inside the grid, and an amplitude no larger than half the deviation's
-swing over the last period plus ``clearance``. Its amplitude minus ``fit_k``
-standard deviations (the residual floored at ``fit_sigma``) raises
-``amplitude_floor``. Measured over 0.2-5 Hz, seven demonstration seeds and five
-onset phases (``scripts/stop_table.py``), the fitted amplitude is within about
-+-0.05 mm of the jack's at 2-5 Hz once trusted; with the grid from 1.8 Hz the bound
-for 1.0 mm reaches 1.072 mm at most (2 Hz: the grid's low end is its weak part; from
-1.2 or 1.5 Hz the fit stopped 1.0 mm at 1.5 or 1.75 Hz, where the plug still rests on
-one wall).
-When the play shifts within the first period (right after engagement, at 2-3
-Hz, the gaps change by up to 0.1 mm as the plug goes deeper) the residual can
+wall (a force along the axis above a threshold, its sign naming the wall): there
+the plug sits at the jack's position plus that wall's fixed gap. A sinusoid with
+one free offset per wall is fitted to those samples (every 1 kHz sample a point,
+forgetting older ones over ``fit_memory`` periods, at least ``fit_memory_min`` s)
+over a grid of frequencies (:mod:`sim._contact_kernel`); the gaps need not be
+known. Two bands are fitted side by side:
+
+- ``fit_min_hz``-``fit_max_hz`` (1.8-6 Hz), points above ``fit_force``: at 2-5 Hz a
+  wall's contact is often an impact of 10-20 ms that launches the plug; every sample
+  of it is a point (one point per tick made one or two of it, too few in the first
+  period for a bound within 0.1 mm);
+- ``low_fit_min_hz``-``low_fit_max_hz`` (1.3-2.6 Hz), points above ``low_fit_force``
+  (1 N): at 1.4-2 Hz the plug is dragged by one wall, then the other, and its half
+  swing falls short of the jack's by up to the play (1.2 mm at 1.75 Hz read 1.096 mm
+  after the first half period); the latch's tab, a spring on one side, pushes it with
+  0.3-0.8 N at no fixed gap, so those samples are left out. Its first contacts leave
+  the frequency open (1.0 mm at 1.5 Hz fitted best at 1.41 Hz as 1.16 mm): its bound
+  holds for every grid frequency whose residual is within ``low_fit_ratio`` of the
+  best's.
+
+A band needs wall contacts on both sides (``fit_points`` points in all), a residual
+below ``fit_rms``, no frequency it cannot rule out at an edge of its grid, and an
+amplitude no larger than half the deviation's swing over the last period plus
+``clearance``. Its amplitude minus ``fit_k`` standard deviations (the residual
+floored at ``fit_sigma``) raises ``amplitude_floor``. Measured over 0.2-5 Hz (16
+frequencies), seven demonstration seeds and five onset phases
+(``scripts/stop_table.py``), the bound for 1.0 mm reaches 1.081 mm at most; with
+the second band 1.2 mm at 1.25-1.75 Hz stops within 0.95 periods (up to 1.33
+before). When the play shifts within the first period (right after engagement, at
+2-3 Hz, the gaps change by up to 0.1 mm as the plug goes deeper) the residual can
 stay high and the fit is not trusted.
 
 The safety stop acts on trust >= 1 estimates, and on the floor, above

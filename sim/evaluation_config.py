@@ -46,12 +46,13 @@ class EvaluationConfig:
         clearance: the jack's designed clearance per side [m]: the plug's swing may fall
             short of the jack's by about this (the contact fit's sanity check).
         fit_force: |F| along a lateral axis [N] above which a deviation sample counts
-            as the plug touching a wall (the contact fit, :mod:`sim._contact_kernel`).
-        fit_min_hz: lowest frequency of the contact fit's grid [Hz] (an edge of the
-            grid is never trusted, so the fit serves from just above it: from about
-            2 Hz, where the plug floats between the walls; below it the expected force
-            holds the plug on one wall and a fit at 1.5 Hz read 1.0 mm as 1.11 mm).
-        fit_max_hz: highest frequency of the grid [Hz].
+            as the plug touching a wall (the contact fit's first band,
+            :mod:`sim._contact_kernel`).
+        fit_min_hz: lowest frequency of the first band's grid [Hz] (an edge of the
+            grid is never trusted, so the band serves from just above it: from about
+            2 Hz, where the plug floats between the walls; with its force threshold a
+            fit at 1.5 Hz read 1.0 mm as 1.11 mm: the second band serves below).
+        fit_max_hz: highest frequency of the first band's grid [Hz].
         fit_memory: the fit's forgetting time in periods of each grid frequency,
         fit_memory_min: and at least this long [s].
         fit_points: smallest forgetting-weighted number of wall points to fit (one

@@ -132,6 +132,25 @@ def test_12mm_vibration_met_near_the_mouth_stops_within_a_period_and_1mm_does_no
     assert res.outcome == "success", res.record.events
 
 
+@pytest.mark.parametrize("phase", [1.0, 2.0])
+def test_12mm_vibration_dragged_by_the_walls_stops_within_a_period_and_1mm_does_not(
+    reference, phase
+):
+    """At 1.75 Hz the plug is dragged by one wall, then the other, too fast to follow
+    the jack: its half swing falls short of the jack's by up to the play. The contact
+    fit's second band (1.3-2.6 Hz, points above 1 N) bounds the amplitude from the walls'
+    contacts: 1.2 mm stops within a period of engagement (1.07-1.26 periods with the
+    first band alone), 1.0 mm never."""
+    ex = _executor(reference, phase)
+    res = ex.run(Disturbance(kind="vibration", amplitude=0.0012, frequency=1.75))
+    s: dict[str, Any] = dict(res.summary)
+    assert res.outcome == "stopped", res.record.events
+    reached = max(float(s["onset_s"]), float(s["engaged_s"]))
+    assert float(s["stop_s"]) - reached <= 1.0 / 1.75
+    res = ex.run(Disturbance(kind="vibration", amplitude=0.001, frequency=1.75))
+    assert res.outcome == "success", res.record.events
+
+
 def test_1mm_vibration_across_the_latch_does_not_stop():
     """Taught from seed 4, 1.0 mm at 0.5 Hz: the latch's click moves the plug to its
     other wall (0.3 mm); the swing from the extreme before it to the next one is not
