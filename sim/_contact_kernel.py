@@ -272,7 +272,6 @@ def _add_points(
     """Forget (``lam`` per grid frequency ``omega``), then add the tick's wall points
     ``acc`` (2, NB, 3) to the normal equations ``m`` (NW, 4, 4), ``rhs`` (NW, 4) and the
     sums of squares ``yy`` (NW,) of one band and axis; empties ``acc``."""
-    x = np.empty(4)
     for j in range(NW):
         lj = lam[j]
         for r in range(4):
@@ -290,15 +289,23 @@ def _add_points(
             acc[w, b, 0] = 0.0
             acc[w, b, 1] = 0.0
             acc[w, b, 2] = 0.0
+            o = 2 + w  # the wall's offset: its regressor is 1, the other wall's 0
             for j in range(NW):
-                x[0] = math.sin(omega[j] * tm)
-                x[1] = math.cos(omega[j] * tm)
-                x[2] = 1.0 if w == 0 else 0.0
-                x[3] = 1.0 - x[2]
-                for r in range(4):
-                    rhs[j, r] += n * x[r] * ym
-                    for c in range(4):
-                        m[j, r, c] += n * x[r] * x[c]
+                sn = math.sin(omega[j] * tm)
+                cs = math.cos(omega[j] * tm)
+                mj = m[j]
+                mj[0, 0] += n * sn * sn
+                mj[0, 1] += n * sn * cs
+                mj[1, 0] += n * cs * sn
+                mj[1, 1] += n * cs * cs
+                mj[0, o] += n * sn
+                mj[o, 0] += n * sn
+                mj[1, o] += n * cs
+                mj[o, 1] += n * cs
+                mj[o, o] += n
+                rhs[j, 0] += n * sn * ym
+                rhs[j, 1] += n * cs * ym
+                rhs[j, o] += n * ym
                 yy[j] += n * ym * ym
 
 
