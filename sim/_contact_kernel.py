@@ -331,19 +331,25 @@ class ContactFit:
         self.reset()
 
     def reset(self) -> None:
-        """Forget every wall sample (the walls' gaps have changed)."""
-        #: (NBAND, 3, 2, NB, 3) this tick's sums of the deviation in contact with a wall
-        self.contacts = np.zeros((NBAND, 3, 2, NB, 3))
-        self.m = np.zeros((NBAND, 3, NW, 4, 4))
-        self.rhs = np.zeros((NBAND, 3, NW, 4))
-        self.yy = np.zeros((NBAND, 3, NW))
-        self.ring = np.zeros((3, NR, 2))
+        """Forget every wall sample (the walls' gaps have changed). The arrays are cleared
+        in place: the control loop holds ``contacts`` from the start of the run."""
+        if not hasattr(self, "contacts"):
+            #: (NBAND, 3, 2, NB, 3) this tick's sums of the deviation in contact with a wall
+            self.contacts = np.zeros((NBAND, 3, 2, NB, 3))
+            self.m = np.zeros((NBAND, 3, NW, 4, 4))
+            self.rhs = np.zeros((NBAND, 3, NW, 4))
+            self.yy = np.zeros((NBAND, 3, NW))
+            self.ring = np.zeros((3, NR, 2))
+            self.pos = np.zeros(1, dtype=np.int64)
+            self.amplitude = np.zeros(3)
+            self.frequency = np.zeros(3)
+            self.lower = np.zeros(3)
+        for a in (self.contacts, self.m, self.rhs, self.yy, self.pos):
+            a.fill(0)
+        for a in (self.amplitude, self.frequency, self.lower):
+            a.fill(0.0)
         self.ring[:, :, 0] = -np.inf
         self.ring[:, :, 1] = np.inf
-        self.pos = np.zeros(1, dtype=np.int64)
-        self.amplitude = np.zeros(3)
-        self.frequency = np.zeros(3)
-        self.lower = np.zeros(3)
 
     def tick(self, ext: np.ndarray, lateral: np.ndarray) -> np.ndarray:
         """Advance one tick (:func:`contact_tick`) with the tick's extremes ``ext``; returns

@@ -229,6 +229,7 @@ class ForceStateEvaluator:
         #: the wall-contact fit; ``fit.contacts``: this tick's sums of the deviation in
         #: contact with either wall (filled at the control rate by ``fold_step``)
         self.fit = ContactFit(config)
+        self._fit_on = True
 
     def push(self, force: np.ndarray) -> None:
         """Add one control-rate force sample (3,) [N] (compiled; about a microsecond)."""
@@ -247,9 +248,13 @@ class ForceStateEvaluator:
         """Forget the swings and wall samples seen so far, the trackers going quiet at the
         TCP's deviation (3,) [m] (base frame): the latch's click moves the plug to a new
         seat in the jack, up to the play across, so that a swing from an extreme before
-        it to one after it is not the fixture's alone (1.0 mm at 0.5 Hz read 1.10 mm)."""
+        it to one after it is not the fixture's alone (1.0 mm at 0.5 Hz read 1.10 mm).
+        The contact fit stops for the rest of the run: the latched tab holds the plug,
+        so its contacts are no longer at the walls' gaps (fitted on, 1.0 mm at 4 Hz read
+        1.11 mm after the latch)."""
         forget_swings(self._swing, self.rt @ deviation, self.lateral)
         self.fit.reset()
+        self._fit_on = False
         # the new seat is off the old one: the reference is no longer the jack's centre
         self._slow_rise = self._follow_rise = math.inf
 
@@ -318,7 +323,7 @@ class ForceStateEvaluator:
             self._base_alpha,
             t - self._t_contact <= cfg.contact_hold,
         )
-        fit_lower = self.fit.tick(ext, self.lateral)
+        fit_lower = self.fit.tick(ext, self.lateral) if self._fit_on else self.fit.lower
         reset_extremes(ext)
         amp, freq = np.empty(3), np.empty(3)
         trust = np.empty(3, dtype=np.int64)

@@ -131,3 +131,36 @@ def test_each_confirmed_extreme_keeps_its_rise_from_the_crossing_before_it(freq)
                 rises.append(float(ev._swing[1, R0]))  # noqa: SLF001
     assert len(rises) >= 4
     assert np.allclose(rises, 0.25 / freq, atol=0.02), rises
+
+
+def test_the_contact_fit_bounds_a_wall_dragged_swing_and_stops_at_the_latch() -> None:
+    """Samples in wall contact (|F| above both bands' thresholds, its sign naming the
+    wall) sit at the jack's position plus that wall's gap: the fit's lower bound comes
+    within 0.1 mm of the amplitude (above it by at most the grid's 3 % step in
+    frequency allows). After the latch (``reseat``) the fit is off, its
+    arrays cleared where the control loop writes them."""
+    dt, cfg = 0.001, EvaluationConfig()
+    ev = ForceStateEvaluator(cfg, dt)
+    walls, zero = ev.fit.contacts, np.zeros(3)
+    amp, freq, gap = 1.2e-3, 3.0, 0.1e-3
+
+    def feed(t0: float, seconds: float) -> list[tuple[float, float]]:
+        lows = []
+        for k in range(int(seconds / dt)):
+            t = t0 + k * dt
+            v = np.cos(2 * np.pi * freq * t)
+            side = 1.0 if v > 0 else -1.0  # the trailing wall drags the plug along
+            ev.push(np.array([0.0, 2.0 * side if abs(v) > 0.3 else 0.0, 1.0]))
+            y = amp * np.sin(2 * np.pi * freq * t) - side * gap
+            ev.fold(np.array([0.0, y, 0.0]), zero, t)
+            if k % 10 == 9:
+                ev.assess(t, zero, zero, zero)
+                lows.append((float(ev.fit.lower[1]), float(ev.fit.frequency[1])))
+        return lows
+
+    low, fitted = max(feed(0.0, 1.0))
+    assert amp - 0.1e-3 < low <= amp + 0.01e-3, low
+    assert fitted == pytest.approx(freq, rel=0.05)
+    ev.reseat(zero)
+    assert ev.fit.contacts is walls and not walls.any()
+    assert max(feed(1.0, 0.5)) == (0.0, 0.0)
