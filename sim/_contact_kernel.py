@@ -90,6 +90,8 @@ def fold_step(
         if not lateral[ax]:
             continue
         f = axis_component(rt, force, ax)
+        if abs(f) <= np.min(fit_force):
+            continue  # no band's contact
         d = axis_component(rt, tcp, ax) - axis_component(rt, x_ref, ax)
         w = 0 if f < 0.0 else 1
         for band in range(NBAND):
@@ -134,30 +136,36 @@ def _solve4(m: np.ndarray, v: np.ndarray, out: np.ndarray, low: np.ndarray) -> b
 def _band_bound(
     m: np.ndarray,
     rhs: np.ndarray,
+    yy: np.ndarray,
     min_points: float,
     rms_max: float,
     sigma_floor: float,
     k_sigma: float,
     ratio: float,
     work: np.ndarray,
+    vec: np.ndarray,
+    low: np.ndarray,
 ) -> tuple[int, float, float]:
     """The best grid frequency of one band and axis (normal equations ``m`` (NW, 4, 4),
-    ``rhs`` (NW, 4); residual sums already in ``work[0]``), its amplitude [m] and the
-    lower bound [m] over every grid frequency whose residual is within ``ratio`` of the
-    best's; (-1, 0, 0) when not trusted (too few points either side, residual above
-    ``rms_max``, or a frequency the residual cannot rule out at the grid's edge)."""
+    ``rhs`` (NW, 4), sums of squares ``yy`` (NW,)), its amplitude [m] and the lower
+    bound [m] over every grid frequency whose residual is within ``ratio`` of the best's;
+    (-1, 0, 0) when not trusted (too few points either side, residual above ``rms_max``,
+    or a frequency the residual cannot rule out at the grid's edge). Scratch: ``work``
+    (3, NW) per frequency its residual, amplitude and bound; ``vec`` (3, 4), ``low``
+    (4, 4)."""
     nw = m.shape[0]
-    th, z, jac, low = np.empty(4), np.empty(4), np.zeros(4), np.zeros((4, 4))
+    th, z, jac = vec[0], vec[1], vec[2]
+    jac[2], jac[3] = 0.0, 0.0
     best, best_rms = -1, np.inf
     for j in range(nw):
-        work[1, j] = np.inf
+        work[0, j] = np.inf
         mj = m[j]
         n0, n1 = mj[2, 2], mj[3, 3]
         if n0 < 2.0 or n1 < 2.0 or n0 + n1 < min_points:
             continue
         if not _solve4(mj, rhs[j], th, low):
             continue
-        ss = work[0, j]
+        ss = yy[j]
         for r in range(4):
             ss -= th[r] * rhs[j, r]
         amp = math.hypot(th[0], th[1])
@@ -167,8 +175,8 @@ def _band_bound(
         jac[0], jac[1] = th[0] / amp, th[1] / amp
         _solve4(mj, jac, z, low)
         var = jac[0] * z[0] + jac[1] * z[1]
-        work[1, j], work[2, j] = rms, amp
-        work[3, j] = amp - k_sigma * max(rms, sigma_floor) * math.sqrt(max(var, 0.0))
+        work[0, j], work[1, j] = rms, amp
+        work[2, j] = amp - k_sigma * max(rms, sigma_floor) * math.sqrt(max(var, 0.0))
         if rms < best_rms:
             best, best_rms = j, rms
     if best < 0 or best_rms > rms_max:
@@ -177,11 +185,11 @@ def _band_bound(
     # holds for every grid frequency the residual cannot rule out
     bound = np.inf
     for j in range(nw):
-        if work[1, j] <= ratio * best_rms:
+        if work[0, j] <= ratio * best_rms:
             if j == 0 or j == nw - 1:
                 return -1, 0.0, 0.0
-            bound = min(bound, work[3, j])
-    return best, work[2, best], bound
+            bound = min(bound, work[2, j])
+    return best, work[1, best], bound
 
 
 @njit(cache=True, nogil=True)
@@ -215,7 +223,7 @@ def contact_tick(
     docstring for the gates."""
     p = int(pos[0]) % NR
     pos[0] = p + 1
-    work = np.empty((4, NW))
+    work, vec, low = np.empty((3, NW)), np.empty((3, 4)), np.zeros((4, 4))
     for ax in range(3):
         out_amp[ax] = 0.0
         out_freq[ax] = 0.0
@@ -232,17 +240,18 @@ def contact_tick(
             _add_points(
                 acc[band, ax], m[band, ax], rhs[band, ax], yy[band, ax], omega[band], lam[band]
             )
-            for j in range(NW):
-                work[0, j] = yy[band, ax, j]
             best, amp, bound = _band_bound(
                 m[band, ax],
                 rhs[band, ax],
+                yy[band, ax],
                 min_points,
                 rms_max,
                 sigma_floor,
                 k_sigma,
                 ratio[band],
                 work,
+                vec,
+                low,
             )
             if best < 0 or bound <= out_lower[ax]:
                 continue
@@ -328,22 +337,21 @@ class ContactFit:
         self.forces = np.array([c.fit_force, c.low_fit_force])
         self._ratio = np.array([1.0, c.low_fit_ratio])
         self._gates = (c.fit_points, c.fit_rms, c.fit_sigma, c.fit_k, c.clearance)
+        #: (NBAND, 3, 2, NB, 3) this tick's sums of the deviation in contact with a wall
+        self.contacts = np.zeros((NBAND, 3, 2, NB, 3))
+        self.m = np.zeros((NBAND, 3, NW, 4, 4))
+        self.rhs = np.zeros((NBAND, 3, NW, 4))
+        self.yy = np.zeros((NBAND, 3, NW))
+        self.ring = np.zeros((3, NR, 2))
+        self.pos = np.zeros(1, dtype=np.int64)
+        self.amplitude = np.zeros(3)
+        self.frequency = np.zeros(3)
+        self.lower = np.zeros(3)
         self.reset()
 
     def reset(self) -> None:
         """Forget every wall sample (the walls' gaps have changed). The arrays are cleared
         in place: the control loop holds ``contacts`` from the start of the run."""
-        if not hasattr(self, "contacts"):
-            #: (NBAND, 3, 2, NB, 3) this tick's sums of the deviation in contact with a wall
-            self.contacts = np.zeros((NBAND, 3, 2, NB, 3))
-            self.m = np.zeros((NBAND, 3, NW, 4, 4))
-            self.rhs = np.zeros((NBAND, 3, NW, 4))
-            self.yy = np.zeros((NBAND, 3, NW))
-            self.ring = np.zeros((3, NR, 2))
-            self.pos = np.zeros(1, dtype=np.int64)
-            self.amplitude = np.zeros(3)
-            self.frequency = np.zeros(3)
-            self.lower = np.zeros(3)
         for a in (self.contacts, self.m, self.rhs, self.yy, self.pos):
             a.fill(0)
         for a in (self.amplitude, self.frequency, self.lower):
