@@ -38,16 +38,23 @@ it has seen decides the estimate and how far it is trusted:
   half periods);
 - **trust 1** (half a period and a bit: two extremes): amplitude = the last
   half swing, frequency = 1 / (2 half period); or, for a slow first excursion
-  (it rose for ``slow_rise`` s or longer, a quarter period of <= 0.33 Hz, timed
-  from its crossing of the reference even where the plug's first contact came
-  later, 0.3 mm into the rise with some taught references, provided the deviation
-  rose at :data:`sim._swing_kernel.PRE_CONTACT_SPEED` or faster meanwhile),
-  the extreme's distance from the reference, which is the jack's nominal
-  centre (off by at most the clearance), so that a slow vibration is judged
-  before a whole swing has been seen. A half swing counts only when it passes
+  (it rose for ``slow_rise`` s or longer, a quarter period of <= 0.45 Hz), the
+  extreme's distance from the reference (below). The rise is timed from the
+  deviation's crossing of the reference, even where the plug's first contact came
+  later (0.3 mm into the rise with some taught references), provided the deviation
+  rose at :data:`sim._swing_kernel.PRE_CONTACT_SPEED` or faster meanwhile. The plug
+  crosses its play before the jack's wall carries it, so 1 mm at 0.3 Hz (a quarter
+  period of 0.83 s) rose for 0.745 s; the latch, about 2.4 s after engagement, comes
+  before a whole swing at 0.33 Hz or slower, so the first excursion is all there is.
+  The reference is the jack's nominal centre (off by at most the clearance), so a
+  slow vibration is judged before a whole swing has been seen. A half swing counts only when it passes
   through the reference (a swing from an earlier small wobble to the first
   peak is half of nothing);
 - **trust 0**: nothing reported yet.
+
+A trusted amplitude is never below ``amplitude_floor`` (below): at 2-3 Hz the first
+half swing can fall short by up to the play (1.0 mm at 2.5 Hz read 0.84 mm) while the
+contact fit already bounds it at 0.96 mm.
 
 At trust 1 and 2 a motion slow enough for the plug to follow the jack is judged
 at least at its newest extreme's distance from the reference: the extreme rose
@@ -346,6 +353,7 @@ class ForceStateEvaluator:
         self.reversed |= reversed_  # once two-sided, never a translation again
         axis_class[self.reversed] = VIBRATION
         np.maximum(lower, fit_lower, out=lower)
+        np.maximum(amp, lower, out=amp, where=trust >= 1)  # an estimate above its bound
         quiet = axis_class != VIBRATION
         amp[quiet], freq[quiet], trust[quiet], lower[quiet] = 0.0, 0.0, 0, 0.0
         return Assessment(

@@ -34,7 +34,9 @@ class EvaluationConfig:
         reversal_fraction: the retreat must also be this fraction of the swing.
         settle: a motion that makes no new extreme for this long without reversing
             has settled (a shift) [s].
-        slow_rise: rise time from which a first excursion is judged from the reference [s].
+        slow_rise: rise time from which a first excursion is judged from the reference [s]
+            (a quarter period of 0.45 Hz; the plug crosses the play before it moves, so
+            the first rise of 1 mm at 0.3 Hz, 0.83 s, was timed as 0.745 s).
         follow_rise: rise time from which an extreme that came at least twice as long
             after the one before (half a period) is judged from the reference [s].
         swing_min: a reversal with at least this swing (peak to peak) is a vibration [m].
@@ -85,7 +87,7 @@ class EvaluationConfig:
     reversal: float = 0.00005
     reversal_fraction: float = 0.5
     settle: float = 1.5
-    slow_rise: float = 0.75
+    slow_rise: float = 0.55
     follow_rise: float = 0.14
     swing_min: float = 0.0003
     small_swing: float = 0.00015

@@ -48,6 +48,22 @@ def test_slow_estimate_trusted_when_the_first_contact_comes_after_the_slide_star
     _check_amplitude_estimate(_taught_from(2), 0.3)
 
 
+@pytest.mark.parametrize("freq", [0.3, 0.4])
+def test_slow_first_excursion_trusted_though_the_plug_crosses_its_play_first(freq):
+    """Taught from seed 7, the plug crosses its play before the jack's wall carries it:
+    the first rise at 0.3 Hz (a quarter period of 0.83 s) is timed as 0.745 s, and the
+    latch comes before a second extreme is confirmed (at 0.3 and 0.4 Hz); the first
+    excursion must be trusted all the same."""
+    _check_amplitude_estimate(_taught_from(7), freq)
+
+
+def test_amplitude_estimate_not_below_the_contact_fits_bound():
+    """Taught from seed 3, 1 mm at 2.5 Hz: the first half swing falls short by the play
+    (0.84 mm) while the contact fit already bounds the amplitude at 0.96 mm; the
+    estimate reports the bound."""
+    _check_amplitude_estimate(_taught_from(3), 2.5)
+
+
 def _check_amplitude_estimate(reference, freq: float) -> None:
     res = _run(reference, Disturbance(kind="vibration", amplitude=0.001, frequency=freq))
     rec = res.record
