@@ -47,9 +47,9 @@ it has seen decides the estimate and how far it is trusted:
   period of 0.83 s) rose for 0.745 s; the latch, about 2.4 s after engagement, comes
   before a whole swing at 0.33 Hz or slower, so the first excursion is all there is.
   The reference is the jack's nominal centre (off by at most the clearance), so a
-  slow vibration is judged before a whole swing has been seen. A half swing counts only when it passes
-  through the reference (a swing from an earlier small wobble to the first
-  peak is half of nothing);
+  slow vibration is judged before a whole swing has been seen. A half swing counts
+  only when it passes through the reference (a swing from an earlier small wobble
+  to the first peak is half of nothing);
 - **trust 0**: nothing reported yet.
 
 A trusted amplitude is never below ``amplitude_floor`` (below): at 2-3 Hz the first
