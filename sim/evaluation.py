@@ -126,7 +126,15 @@ frequencies), seven demonstration seeds and five onset phases
 the second band 1.2 mm at 1.25-1.75 Hz stops within 0.95 periods (up to 1.33
 before). When the play shifts within the first period (right after engagement, at
 2-3 Hz, the gaps change by up to 0.1 mm as the plug goes deeper) the residual can
-stay high and the fit is not trusted.
+stay high and the fit is not trusted. Taught from seeds 7-13 (five onset phases, the
+same frequencies) one 1.0 mm case stops on the fit: at 4.5 Hz with a 1.0 rad lead the
+jack's chamfer swung against the approaching plug before it entered, and those
+contacts are at no fixed gap (1.13 mm).
+
+A dragged plug can lag the jack at both extremes with little force on it: taught from
+seed 9, 1.2 mm at 1 Hz met with a 3.2 rad lead, the plug sat 0.13-0.19 mm inside the
+jack's extremes with under 0.3 N (below both bands' thresholds), so the first period
+read 1.02-1.08 mm. The README lists what the stop table measures.
 
 The safety stop acts on trust >= 1 estimates, and on the floor, above
 ``amplitude_limit + amplitude_margin / 2``: the resolution band is
