@@ -3,7 +3,13 @@
 Usage (from the repository root)::
 
     .venv/bin/python scripts/stop_table.py --amplitudes 1.0,1.2 --frequencies 0.2,3,5 \
-        --trials 2 --seed 0 > stop_table.json
+        --trials 2 --seeds 0 > stop_table.json
+
+    # the README's table: references taught from demonstration seeds 0-13, 16
+    # frequencies, the plain onset and 4 seeded phase leads, on 2 processes
+    .venv/bin/python scripts/stop_table.py --amplitudes 1.0,1.2 --demo-seeds 0-13 \
+        --frequencies 0.2,0.3,0.5,0.7,0.8,1,1.25,1.5,1.75,2,2.5,3,3.5,4,4.5,5 \
+        --trials 4 --processes 2 > stop_table.json
 
 Each case is one headless run of the reference learned from the six scripted
 demonstrations (``synthesize_many(6, seed=demo_seed)``) with the default execution
@@ -22,6 +28,12 @@ configuration and the vibration's phase at the planned engagement drawn as the
 - ``max_judged_mm``: the largest amplitude the stop judged on the fixture's axis
   (trust >= 1 estimate or the certain lower bound), the margin to the 1.1 mm
   threshold for cases that must not stop.
+
+The ``band`` summary counts, against the resolution band of the default
+evaluation (``amplitude_limit`` and ``amplitude_limit + amplitude_margin``), the
+cases at or below the limit that stopped and those at or above the band's top
+that did not stop in time, each listed. Progress (one line per case) goes to
+stderr, the table to stdout.
 
 The evaluator never reads the fixture; the table reads the cell's clock only.
 """
@@ -89,37 +101,99 @@ def run_case(executor, amplitude_mm: float, freq: float, phase: float | None) ->
     }
 
 
+def _seeds(text: str) -> list[int]:
+    """``0,3,5`` or ``0-13`` (inclusive), or a mix: ``0-2,7``."""
+    out: list[int] = []
+    for part in (v.strip() for v in text.split(",") if v.strip()):
+        lo, sep, hi = part.partition("-")
+        out += list(range(int(lo), int(hi) + 1)) if sep else [int(lo)]
+    return out
+
+
+def seed_rows(
+    demo_seed: int, amplitudes: list[float], frequencies: list[float], phases: list[float | None]
+) -> list[dict[str, object]]:
+    """Every case for the reference taught from ``demo_seed`` (one worker's share)."""
+    from learning import learn
+    from sim import Cell
+    from sim.demonstrator import synthesize_many
+    from sim.execution import Executor
+    from sim.reference import Reference
+
+    reference = Reference.from_model(learn(synthesize_many(6, seed=demo_seed)))
+    executor = Executor(Cell(), reference)
+    rows = []
+    for amp in amplitudes:
+        for freq in frequencies:
+            for ph in phases:
+                row = {"demo_seed": demo_seed, **run_case(executor, amp, freq, ph)}
+                rows.append(row)
+                print(json.dumps(row), file=sys.stderr, flush=True)
+    return rows
+
+
+def band_summary(rows: list[dict[str, object]]) -> dict[str, object]:
+    """Misses and false stops against the default resolution band (module docstring)."""
+    from sim.evaluation_config import EvaluationConfig
+
+    cfg = EvaluationConfig()
+    limit = cfg.amplitude_limit * 1e3
+    top = limit + cfg.amplitude_margin * 1e3
+    low = [r for r in rows if float(r["amplitude_mm"]) <= limit + 1e-9]  # type: ignore[arg-type]
+    high = [r for r in rows if float(r["amplitude_mm"]) >= top - 1e-9]  # type: ignore[arg-type]
+    stopped = [r for r in low if r["stop_periods"] is not None]
+    late = [r for r in high if not r["in_time"]]
+    return {
+        "limit_mm": limit,
+        "band_top_mm": round(top, 6),
+        "stopped_at_or_below_limit": f"{len(stopped)}/{len(low)}",
+        "late_at_or_above_top": f"{len(late)}/{len(high)}",
+        "stopped_cases": stopped,
+        "late_cases": late,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
     p.add_argument("--amplitudes", default="1.0,1.2,1.5,2,5", help="mm, comma separated")
     p.add_argument("--frequencies", default="0.2,0.25,0.5,1,2,3,4,5", help="Hz")
     p.add_argument("--trials", type=int, default=2, help="seeded phases per seed")
     p.add_argument("--seeds", default="0", help="phase seeds, comma separated")
-    p.add_argument("--demo-seed", type=int, default=0)
+    p.add_argument("--demo-seeds", default="0", help="demonstration seeds: 0,3 or 0-13 (inclusive)")
+    p.add_argument("--demo-seed", type=int, default=None, help="one demonstration seed")
+    p.add_argument("--processes", type=int, default=1, help="worker processes (one seed each)")
     p.add_argument("--no-plain", action="store_true", help="skip the phase-0 onset case")
     args = p.parse_args(argv)
+    try:
+        amplitudes, frequencies = _floats(args.amplitudes), _floats(args.frequencies)
+        demo_seeds = [args.demo_seed] if args.demo_seed is not None else _seeds(args.demo_seeds)
+        phase_seeds = _seeds(args.seeds)
+    except ValueError as exc:
+        p.error(f"not a number list: {exc}")
+    if not amplitudes or not frequencies or not demo_seeds:
+        p.error("--amplitudes, --frequencies and --demo-seeds need at least one value")
+    if args.processes < 1 or args.trials < 0:
+        p.error("--processes must be >= 1 and --trials >= 0")
 
-    from learning import learn
-    from sim import Cell
-    from sim.demonstrator import synthesize_many
-    from sim.execution import Executor
     from sim.experiments import trial_phases
-    from sim.reference import Reference
 
-    reference = Reference.from_model(learn(synthesize_many(6, seed=args.demo_seed)))
-    executor = Executor(Cell(), reference)
     phases: list[float | None] = [] if args.no_plain else [None]
-    for seed in (int(v) for v in args.seeds.split(",")):
+    for seed in phase_seeds:
         phases += trial_phases(args.trials, seed) if args.trials > 0 else []
-    rows = []
-    for amp in _floats(args.amplitudes):
-        for freq in _floats(args.frequencies):
-            for ph in phases:
-                rows.append(run_case(executor, amp, freq, ph))
-                print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
+    if not phases:
+        p.error("no cases: --no-plain with --trials 0")
+    work = [(seed, amplitudes, frequencies, phases) for seed in demo_seeds]
+    if args.processes == 1 or len(demo_seeds) == 1:
+        shares = [seed_rows(*w) for w in work]
+    else:
+        import multiprocessing as mp
+
+        with mp.get_context("spawn").Pool(min(args.processes, len(work))) as pool:
+            shares = pool.starmap(seed_rows, work)
+    rows = [r for share in shares for r in share]
     summary: dict[str, dict[str, object]] = {}
-    for amp in _floats(args.amplitudes):
-        for freq in _floats(args.frequencies):
+    for amp in amplitudes:
+        for freq in frequencies:
             sel = [r for r in rows if r["amplitude_mm"] == amp and r["frequency_hz"] == freq]
             stops = [r["stop_periods"] for r in sel if r["stop_periods"] is not None]
             summary[f"{amp:g}mm@{freq:g}Hz"] = {
@@ -128,7 +202,8 @@ def main(argv: list[str] | None = None) -> int:
                 "all_in_time": all(r["in_time"] for r in sel),
                 "max_judged_mm": max(float(r["max_judged_mm"]) for r in sel),  # type: ignore[arg-type]
             }
-    json.dump({"rows": rows, "summary": summary}, sys.stdout, indent=1)
+    table = {"rows": rows, "summary": summary, "band": band_summary(rows)}
+    json.dump(table, sys.stdout, indent=1)
     print()
     return 0 if all(math.isfinite(float(r["max_judged_mm"])) for r in rows) else 1  # type: ignore[arg-type]
 
