@@ -254,17 +254,27 @@ def swing_estimate(
         # an earlier extreme may be where the plug entered a displaced jack, short of the
         # jack's extreme by up to the clearance
         half = h1 if n >= 2.0 else 0.0
+        # a half swing through the reference counts from an extreme at least half as far
+        # from it as the newest: a wobble of a tenth of a millimetre as the plug touched
+        # the mouth, before the vibration reached it, is no extreme of the vibration
+        # (1.0 mm at 1 Hz read 0.51 mm from one at -0.12 mm); that half swing still
+        # bounds the amplitude (``out_lower``)
+        half_swing = (
+            n >= 2.0
+            and s[ax, E0] * s[ax, E0 + 1] < 0.0
+            and abs(s[ax, E0 + 1]) >= 0.5 * abs(s[ax, E0])
+        )
         slow = abs(s[ax, E0]) if _follows(s[ax, R0], half, slow_rise, follow_rise) else 0.0
         if n >= 3.0 and _similar(s1, s2, regular) and _similar(h1, h2, regular):
             out_amp[ax] = max(0.25 * (s1 + s2), slow)
             out_freq[ax] = 1.0 / (h1 + h2) if h1 + h2 > 0.0 else 0.0
             out_trust[ax] = 2
-        elif n >= 2.0 and s[ax, E0] * s[ax, E0 + 1] < 0.0:
-            # a swing through the reference
+        elif half_swing:
+            # a swing through the reference, from an extreme of the vibration
             out_amp[ax] = max(0.5 * s1, slow)
             out_freq[ax] = 0.5 / h1 if h1 > 0.0 else 0.0
             out_trust[ax] = 1
-        elif slow > 0.0 and (n < 2.0 or s[ax, E0] * s[ax, E0 + 1] >= 0.0):
+        elif slow > 0.0:
             # the first excursion of a slow motion
             out_amp[ax] = slow
             out_freq[ax] = 0.25 / s[ax, R0]

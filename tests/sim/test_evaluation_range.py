@@ -57,6 +57,14 @@ def test_slow_first_excursion_trusted_though_the_plug_crosses_its_play_first(fre
     _check_amplitude_estimate(_taught_from(7), freq)
 
 
+def test_a_wobble_before_the_vibration_is_no_extreme_of_it():
+    """Taught from seed 14, the plug touches the mouth just before the vibration reaches
+    it: a wobble of 0.12 mm on the other side of the reference is confirmed as an
+    extreme, and the half swing from it to the first peak read 0.51 mm for 1 mm. The
+    first trusted estimate waits for an extreme of the vibration."""
+    _check_amplitude_estimate(_taught_from(14), 1.0)
+
+
 def test_amplitude_estimate_not_below_the_contact_fits_bound():
     """Taught from seed 3, 1 mm at 2.5 Hz: the first half swing falls short by the play
     (0.84 mm) while the contact fit already bounds the amplitude at 0.96 mm; the
