@@ -254,15 +254,20 @@ def swing_estimate(
         # an earlier extreme may be where the plug entered a displaced jack, short of the
         # jack's extreme by up to the clearance
         half = h1 if n >= 2.0 else 0.0
-        # a half swing through the reference counts from an extreme at least half as far
-        # from it as the newest: a wobble of a tenth of a millimetre as the plug touched
-        # the mouth, before the vibration reached it, is no extreme of the vibration
-        # (1.0 mm at 1 Hz read 0.51 mm from one at -0.12 mm); that half swing still
-        # bounds the amplitude (``out_lower``)
+        # a half swing through the reference counts from an extreme of the vibration: one
+        # at least half as far from the reference as the newest, or reached by a swing of
+        # ``swing_min`` or more (a small vibration about a reference off the jack's centre
+        # has unequal sides); a wobble of a tenth of a millimetre as the plug touched the
+        # mouth, before the vibration reached it, is neither (1.0 mm at 1 Hz read 0.51 mm
+        # from one at -0.12 mm); that half swing still bounds the amplitude (``out_lower``)
+        before = s[ax, E0 + 2] if n >= 3.0 else s[ax, BASE]
         half_swing = (
             n >= 2.0
             and s[ax, E0] * s[ax, E0 + 1] < 0.0
-            and abs(s[ax, E0 + 1]) >= 0.5 * abs(s[ax, E0])
+            and (
+                abs(s[ax, E0 + 1]) >= 0.5 * abs(s[ax, E0])
+                or abs(s[ax, E0 + 1] - before) >= swing_min
+            )
         )
         slow = abs(s[ax, E0]) if _follows(s[ax, R0], half, slow_rise, follow_rise) else 0.0
         if n >= 3.0 and _similar(s1, s2, regular) and _similar(h1, h2, regular):

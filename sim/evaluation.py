@@ -49,9 +49,10 @@ it has seen decides the estimate and how far it is trusted:
   The reference is the jack's nominal centre (off by at most the clearance), so a
   slow vibration is judged before a whole swing has been seen. A half swing counts
   only when it passes through the reference (a swing from an earlier small wobble
-  to the first peak is half of nothing) from an extreme at least half as far from it
-  as the newest (a wobble of 0.12 mm on the other side, as the plug touched the
-  mouth just before the vibration reached it, made 1.0 mm at 1 Hz read 0.51 mm;
+  to the first peak is half of nothing) from an extreme of the vibration: one at least
+  half as far from the reference as the newest, or reached by a swing of
+  ``swing_min`` or more (a wobble of 0.12 mm on the other side, as the plug touched
+  the mouth just before the vibration reached it, made 1.0 mm at 1 Hz read 0.51 mm;
   half that swing still bounds the amplitude, so the stop is unchanged);
 - **trust 0**: nothing reported yet.
 
