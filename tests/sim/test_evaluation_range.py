@@ -7,6 +7,7 @@ demonstrations; the estimator never reads the fixture's ground truth.
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
@@ -27,6 +28,7 @@ def _run(reference, disturbance):
     return _executor(reference).run(disturbance)
 
 
+@functools.cache
 def _taught_from(seed: int):
     """The reference learned from six scripted demonstrations of another ``seed``."""
     from learning import learn

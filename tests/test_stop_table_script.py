@@ -8,7 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "stop_table.py"
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "stop_table.py"
 
 
 def _run(*args: str) -> subprocess.CompletedProcess[str]:
