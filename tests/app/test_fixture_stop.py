@@ -89,8 +89,10 @@ def test_keep_disturbance_then_stop_it_at_a_zero_crossing(
     assert stop.status_code == 200, stop.text
     stops_at = stop.json()["stops_at"]
     # the first zero crossing after the stop took effect, which was between the two
-    # reads (on a loaded machine the request can wait a few ticks to be applied)
-    assert t_asked <= stops_at <= t_answered + 0.5 / FREQ_HZ + 0.05
+    # reads (on a loaded machine the request can wait a few ticks to be applied); the
+    # crossing can fall on the tick the stop was asked at, where the cell's clock (a sum
+    # of 1 ms steps) and the crossing's time (onset + k half periods) differ by ~1e-12 s
+    assert t_asked - 1e-6 <= stops_at <= t_answered + 0.5 / FREQ_HZ + 0.05
     wait_for(lambda: client.get("/api/fixture").json(), lambda f: f["kind"] == "none", timeout=2.0)
     offsets, _ = _sample(client, 0.3)  # the stop itself: no jump of the jack
     assert np.abs(offsets).max() < 0.1, offsets
