@@ -38,14 +38,17 @@ def _run(client: Any, model_id: int, **extra: Any) -> dict[str, Any]:
 
 
 def _sample(client: Any, seconds: float) -> tuple[np.ndarray, np.ndarray]:
-    """Fixture offsets [mm] and force magnitudes [N] over ``seconds`` of wall time."""
+    """Fixture offsets [mm] and force magnitudes [N] over ``seconds`` of the cell's time
+    (not wall time: on a loaded machine the paced loop can fall behind, and a wall-time
+    window then holds less than the periods it was meant to)."""
     offsets, forces = [], []
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        s = client.get("/api/state").json()
+    s = client.get("/api/state").json()
+    end = s["sim_time"] + seconds
+    while s["sim_time"] < end:
         offsets.append(s["fixture_offset_mm"])
         forces.append(s["force_magnitude"])
         time.sleep(0.02)
+        s = client.get("/api/state").json()
     return np.array(offsets), np.array(forces)
 
 
@@ -79,9 +82,11 @@ def test_keep_disturbance_then_stop_it_at_a_zero_crossing(
     assert fx["kind"] == "vibration" and fx["moving"] and fx["kept"], fx
     assert fx["frequency_hz"] == pytest.approx(FREQ_HZ)
     assert fx["amplitude_mm"] == pytest.approx(AMP_MM)
-    offsets, shaken = _sample(client, 1.2)
+    offsets, shaken = _sample(client, 1.2)  # two periods
     assert np.ptp(offsets) > AMP_MM, offsets  # still shaking the jack...
-    assert np.ptp(shaken) > 1.0, shaken  # ... against the seated plug
+    # ... against the seated plug: more than the 0.5 N a plug at rest stays within (the
+    # test above; the peak is 0.9-1.1 N, depending on where the run left the plug)
+    assert np.ptp(shaken) > 0.5, shaken
 
     t_asked = client.get("/api/state").json()["sim_time"]
     stop = client.post("/api/fixture/stop")
