@@ -85,6 +85,16 @@ def _parser() -> argparse.ArgumentParser:
         default=None,
         help='jack pose "x_mm,y_mm,yaw_deg" (offsets, +-60 mm, +-30 deg); default: default pose',
     )
+    p.add_argument("--force-limit-n", type=float, default=None, help="stop above [N] (25)")
+    p.add_argument(
+        "--amplitude-limit-mm", type=float, default=None, help="never stop at or below (1.0)"
+    )
+    p.add_argument(
+        "--amplitude-band-mm",
+        type=float,
+        default=None,
+        help="resolution band above the limit: always stop at limit + band (0.2)",
+    )
     _add_json(p)
     p.set_defaults(handler="app.commands.execute")
 

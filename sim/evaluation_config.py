@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -108,6 +108,34 @@ class EvaluationConfig:
     low_fit_max_hz: float = 2.6
     low_fit_force: float = 1.0
     low_fit_ratio: float = 1.25
+
+    @classmethod
+    def with_limits(
+        cls,
+        *,
+        force_limit_n: float | None = None,
+        amplitude_limit_mm: float | None = None,
+        amplitude_band_mm: float | None = None,
+    ) -> EvaluationConfig:
+        """The defaults with the safety stop's user-facing limits replaced where given
+        (None keeps the default): the force limit [N, 1-200], the amplitude limit [mm,
+        0.1-5] and the resolution band's width above it [mm, 0-2] (``amplitude_limit``,
+        ``amplitude_margin``; the README gives the stop's measured record for 0.2 mm and
+        0.4 mm). Raises :class:`InvalidParameter` naming the value in those units."""
+        given: dict[str, float] = {}
+        for name, key, v, lo, hi, unit, scale in (
+            ("force limit", "force_limit", force_limit_n, 1.0, 200.0, "N", 1.0),
+            ("amplitude limit", "amplitude_limit", amplitude_limit_mm, 0.1, 5.0, "mm", 1e-3),
+            ("amplitude band", "amplitude_margin", amplitude_band_mm, 0.0, 2.0, "mm", 1e-3),
+        ):
+            if v is None:
+                continue
+            if not (isinstance(v, int | float) and math.isfinite(v) and lo <= v <= hi):
+                raise InvalidParameter(
+                    f"the {name} must be within [{lo:g}, {hi:g}] {unit}, got {v}"
+                )
+            given[key] = float(v) * scale
+        return replace(cls(), **given)
 
     @property
     def amplitude_threshold(self) -> float:

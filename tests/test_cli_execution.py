@@ -35,6 +35,18 @@ def test_execute_json_reports_success_under_vibration(capsys, model_file):
     assert res["summary"]["controller"] == "admittance"
 
 
+def test_execute_takes_the_safety_stop_s_limits(capsys, model_file):
+    """The same 1 mm vibration that succeeds above stops under a 0.5 mm limit; the stop
+    names the limit it was given."""
+    argv = ["execute", "--model", model_file, "--vibration-hz", "1", "--amplitude-mm", "1"]
+    code, out, _ = _run(capsys, [*argv, "--amplitude-limit-mm", "0.5", "--json"])
+    assert code == 1
+    res = json.loads(out)
+    assert res["outcome"] == "stopped", res["summary"]["events"]
+    stop = next(e for e in res["summary"]["events"] if e["kind"] == "stop")
+    assert re.search(r"above the limit 0.5 mm", stop["reason"]), stop
+
+
 @pytest.mark.parametrize(
     ("argv", "match"),
     [
@@ -45,6 +57,11 @@ def test_execute_json_reports_success_under_vibration(capsys, model_file):
             ["execute", "--model", "MODEL", "--vibration-hz", "9", "--amplitude-mm", "1"],
             r"frequency must be in \(0, 5\] Hz",
         ),
+        (
+            ["execute", "--model", "MODEL", "--amplitude-band-mm", "3"],
+            r"amplitude band must be within \[0, 2\] mm, got 3",
+        ),
+        (["execute", "--model", "MODEL", "--force-limit-n", "0.5"], r"force limit .*\[1, 200\] N"),
         (["experiment", "vibration", "--amplitude-mm", "-1", "--out", "OUT"], "amplitude-mm"),
         (["experiment", "vibration", "--trials", "0", "--out", "OUT"], r"--trials must be"),
         (["experiment", "vibration", "--frequencies", "1,x", "--out", "OUT"], "comma-separated"),

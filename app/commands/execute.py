@@ -4,7 +4,9 @@
 default pose, +-60 mm and +-30 deg); a task-parameterised model is moved to it
 (:func:`sim.generalise.reference_for_cell`), a plain one runs as taught. The
 reference first goes through the 3-D force-field dry run; an unsafe one is
-refused (exit 2, with the reason) unless ``--force-unsafe``. Prints the run's
+refused (exit 2, with the reason) unless ``--force-unsafe``. ``--force-limit-n``,
+``--amplitude-limit-mm`` and ``--amplitude-band-mm`` set the safety stop's limits
+(:meth:`sim.evaluation_config.EvaluationConfig.with_limits`). Prints the run's
 summary (outcome, peak and average force, classification, events), or with
 ``--json`` one object: ``{"outcome", "fixture_pose": {"x_mm", "y_mm",
 "yaw_deg"}, "dry_run": {...}, "summary": {...}}``.
@@ -17,7 +19,7 @@ import json
 import sys
 
 from app.model_io import load_model
-from sim import Cell, Disturbance, InvalidParameter, UnsafeReference
+from sim import Cell, Disturbance, EvaluationConfig, InvalidParameter, UnsafeReference
 from sim.execution import ExecutionConfig, Executor
 from sim.forcefield import ForceField
 from sim.generalise import reference_for_cell
@@ -63,7 +65,12 @@ def main(args: argparse.Namespace) -> int:
             + "; ".join(dry.reasons)
             + " (pass --force-unsafe to execute anyway)"
         )
-    config = ExecutionConfig(use_admittance=not args.no_admittance)
+    evaluation = EvaluationConfig.with_limits(
+        force_limit_n=args.force_limit_n,
+        amplitude_limit_mm=args.amplitude_limit_mm,
+        amplitude_band_mm=args.amplitude_band_mm,
+    )
+    config = ExecutionConfig(use_admittance=not args.no_admittance, evaluation=evaluation)
     result = Executor(cell, reference, config).run(disturbance)
     out = {
         "outcome": result.outcome,

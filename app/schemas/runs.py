@@ -105,6 +105,21 @@ class RunIn(Body):
         le=200.0,
         description="safety stop above this force [N], 1 to 200 (default 25)",
     )
+    amplitude_limit_mm: Finite | None = Field(
+        None,
+        ge=0.1,
+        le=5.0,
+        description="vibration amplitude [mm] at or below which the run never stops, 0.1 "
+        "to 5 (default 1.0, the paper's)",
+    )
+    amplitude_band_mm: Finite | None = Field(
+        None,
+        ge=0.0,
+        le=2.0,
+        description="width of the resolution band above the amplitude limit [mm], 0 to 2 "
+        "(default 0.2, the jack's clearance): at or above limit + band the run always "
+        "stops; the README gives the measured record for 0.2 and 0.4",
+    )
     keep_disturbance: bool = Field(
         False,
         description="a real-time run only: keep the fixture's vibration going after the run "

@@ -70,10 +70,10 @@ class RunService:
             frequency=d.frequency_hz,
             shift=d.shift_mm * 1e-3,
         )
-        evaluation = (
-            EvaluationConfig()
-            if body.force_limit_n is None
-            else EvaluationConfig(force_limit=body.force_limit_n)
+        evaluation = EvaluationConfig.with_limits(
+            force_limit_n=body.force_limit_n,
+            amplitude_limit_mm=body.amplitude_limit_mm,
+            amplitude_band_mm=body.amplitude_band_mm,
         )
         config = ExecutionConfig(use_admittance=body.admittance, evaluation=evaluation)
         session_id = info["session_id"] if body.session is None else st.session_id(body.session)

@@ -170,6 +170,35 @@ def test_headless_run_and_its_record(inproc, trained):
     assert any(x["id"] == run["id"] for x in client.get("/api/runs").json())
 
 
+def test_a_run_takes_the_safety_stop_s_limits(inproc, trained):
+    """A 1 mm vibration stops a run under a 0.5 mm amplitude limit (never by default); the
+    stop names that limit, the run keeps the limits asked for, and a band outside 0-2 mm
+    is refused with what is allowed."""
+    client, _ = inproc
+    vibration = {"kind": "vibration", "amplitude_mm": 1.0, "frequency_hz": 1.0}
+    bad = client.post(
+        "/api/runs",
+        json={"model_id": trained["model_id"], "disturbance": vibration, "amplitude_band_mm": 3},
+    )
+    assert bad.status_code == 422 and "amplitude_band_mm" in bad.text, bad.text
+    assert "less than or equal to 2" in bad.text, bad.text
+    body = {
+        "model_id": trained["model_id"],
+        "realtime": False,
+        "disturbance": vibration,
+        "amplitude_limit_mm": 0.5,
+        "amplitude_band_mm": 0.1,
+    }
+    r = client.post("/api/runs", json=body)
+    assert r.status_code == 202, r.text
+    run = wait_run(client, r.json()["id"], timeout=60)
+    assert run["status"] == "stopped", run["outcome"]
+    assert run["params"]["amplitude_limit_mm"] == 0.5 and run["params"]["amplitude_band_mm"] == 0.1
+    events = client.get(f"/api/runs/{run['id']}", params={"traces": "false"}).json()["events"]
+    stop = next(e for e in events if e["kind"] == "stop")
+    assert "above the limit 0.5 mm" in str(stop), stop
+
+
 def test_vibration_experiment_in_the_background(inproc, trained):
     client, _ = inproc
     r = client.post(
