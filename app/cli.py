@@ -148,6 +148,8 @@ def _parser() -> argparse.ArgumentParser:
                 ("k_adm_n_per_m", "K_adm, [0, 1000] N/m"),
                 ("rc, rc_vibration, rc_translation", "R_c levels, [0, 5]"),
                 ("force_limit_n", "[1, 200] N"),
+                ("amplitude_limit_mm", "never stop at or below, [0.1, 5] mm"),
+                ("amplitude_band_mm", "always stop at limit + band, [0, 2] mm"),
                 ("jack_x_mm, jack_y_mm", "jack offset from its default pose, [-60, 60] mm"),
                 ("jack_yaw_deg", "jack yaw, [-30, 30] deg"),
                 ("seed", "repeat seed: 0 nominal, s > 0 a seeded onset delay"),

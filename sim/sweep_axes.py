@@ -137,8 +137,11 @@ def _admittance_field(key: str) -> Callable[[CaseSetup, Any], None]:
     return apply
 
 
-def _force_limit(setup: CaseSetup, value: Any) -> None:
-    setup.evaluation["force_limit"] = float(value)
+def _evaluation_field(key: str, scale: float) -> Callable[[CaseSetup, Any], None]:
+    def apply(setup: CaseSetup, value: Any) -> None:
+        setup.evaluation[key] = float(value) * scale
+
+    return apply
 
 
 def _jack(key: str, scale: float) -> Callable[[CaseSetup, Any], None]:
@@ -242,8 +245,25 @@ AXES: dict[str, Axis] = {
             unit="N",
             low=1.0,
             high=200.0,
-            apply=_force_limit,
+            apply=_evaluation_field("force_limit", 1.0),
             description="the safety stop's force limit (default 25 N)",
+        ),
+        Axis(
+            name="amplitude_limit_mm",
+            unit="mm",
+            low=0.1,
+            high=5.0,
+            apply=_evaluation_field("amplitude_limit", 1e-3),
+            description="vibration amplitude at or below which a run never stops (default 1)",
+        ),
+        Axis(
+            name="amplitude_band_mm",
+            unit="mm",
+            low=0.0,
+            high=2.0,
+            apply=_evaluation_field("amplitude_margin", 1e-3),
+            description="resolution band above the amplitude limit: a run always stops at "
+            "limit + band (default 0.2, the jack's clearance)",
         ),
         _jack_offset(
             "x",

@@ -74,6 +74,7 @@ def test_random_cases_depend_on_seed_and_index_only():
         ({"grid": {"amplitude_mm": [0.5, 7.0]}}, "amplitude_mm must be in (0, 5] mm, got 7.0"),
         ({"grid": {"frequency_hz": [0.0]}}, "frequency_hz must be in (0, 5] Hz"),
         ({"grid": {"force_limit_n": {"min": 0.5, "max": 30, "num": 3}}}, "in [1, 200] N"),
+        ({"grid": {"amplitude_band_mm": [0.2, 3]}}, "amplitude_band_mm must be in [0, 2] mm"),
         ({"grid": {"controller": ["pid"]}}, "one of ['admittance', 'impedance']"),
         ({"grid": {"seed": [1.5]}}, "an integer in [0, 2147483647]"),
         ({"random": {"amplitude_mm": {"min": 0.5, "max": 2}}, "samples": 0}, "samples in [1,"),
@@ -108,6 +109,8 @@ def test_case_setup_applies_each_axis():
                 "k_adm_n_per_m": 250.0,
                 "rc_vibration": 0.7,
                 "force_limit_n": 30.0,
+                "amplitude_limit_mm": 1.5,
+                "amplitude_band_mm": 0.4,
             },
             "seed": 4,
         }
@@ -121,6 +124,8 @@ def test_case_setup_applies_each_axis():
         assert config.admittance.k_adm == (250.0, 250.0, 250.0)
         assert config.admittance.rc_vibration == 0.7
         assert config.evaluation.force_limit == 30.0
+        assert config.evaluation.amplitude_limit == pytest.approx(1.5e-3)
+        assert config.evaluation.amplitude_threshold == pytest.approx(1.7e-3)
         assert hooks == []
         onsets.append(dist.onset)
     assert onsets[0] == 0.0  # seed 0 is the nominal case
