@@ -4,12 +4,34 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 
 from sim.errors import InvalidParameter
 
-__all__ = ["EvaluationConfig"]
+__all__ = ["STOP_LIMITS", "EvaluationConfig", "StopLimit"]
+
+
+class StopLimit(NamedTuple):
+    """One of the safety stop's limits as a user sets it: the config field it writes,
+    its name in an error, its unit, the factor to SI and the range allowed."""
+
+    field: str
+    label: str
+    unit: str
+    scale: float
+    low: float
+    high: float
+
+
+#: The safety stop's user-facing limits, by their names in the REST API, the CLI and the
+#: sweep axes (:meth:`EvaluationConfig.with_limits`); the one place their ranges live.
+STOP_LIMITS: dict[str, StopLimit] = {
+    "force_limit_n": StopLimit("force_limit", "force limit", "N", 1.0, 1.0, 200.0),
+    "amplitude_limit_mm": StopLimit("amplitude_limit", "amplitude limit", "mm", 1e-3, 0.1, 5.0),
+    "amplitude_band_mm": StopLimit("amplitude_margin", "amplitude band", "mm", 1e-3, 0.0, 2.0),
+}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -118,23 +140,27 @@ class EvaluationConfig:
         amplitude_band_mm: float | None = None,
     ) -> EvaluationConfig:
         """The defaults with the safety stop's user-facing limits replaced where given
-        (None keeps the default): the force limit [N, 1-200], the amplitude limit [mm,
-        0.1-5] and the resolution band's width above it [mm, 0-2] (``amplitude_limit``,
-        ``amplitude_margin``; the README gives the stop's measured record for 0.2 mm and
-        0.4 mm). Raises :class:`InvalidParameter` naming the value in those units."""
+        (None keeps the default): the force limit [N], the amplitude limit [mm] and the
+        resolution band's width above it [mm] (``amplitude_limit``, ``amplitude_margin``;
+        the README gives the stop's measured record for 0.2 mm and 0.4 mm), each within
+        its :data:`STOP_LIMITS` range. Raises :class:`InvalidParameter` naming the value
+        in those units."""
+        asked = {
+            "force_limit_n": force_limit_n,
+            "amplitude_limit_mm": amplitude_limit_mm,
+            "amplitude_band_mm": amplitude_band_mm,
+        }
         given: dict[str, float] = {}
-        for name, key, v, lo, hi, unit, scale in (
-            ("force limit", "force_limit", force_limit_n, 1.0, 200.0, "N", 1.0),
-            ("amplitude limit", "amplitude_limit", amplitude_limit_mm, 0.1, 5.0, "mm", 1e-3),
-            ("amplitude band", "amplitude_margin", amplitude_band_mm, 0.0, 2.0, "mm", 1e-3),
-        ):
+        for name, v in asked.items():
             if v is None:
                 continue
-            if not (isinstance(v, int | float) and math.isfinite(v) and lo <= v <= hi):
+            lim = STOP_LIMITS[name]
+            if not (isinstance(v, int | float) and math.isfinite(v) and lim.low <= v <= lim.high):
                 raise InvalidParameter(
-                    f"the {name} must be within [{lo:g}, {hi:g}] {unit}, got {v}"
+                    f"the {lim.label} must be within [{lim.low:g}, {lim.high:g}] {lim.unit}, "
+                    f"got {v}"
                 )
-            given[key] = float(v) * scale
+            given[lim.field] = float(v) * lim.scale
         return replace(cls(), **given)
 
     @property

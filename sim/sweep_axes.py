@@ -24,6 +24,7 @@ import numpy as np
 
 from sim.cell import Cell
 from sim.errors import InvalidParameter
+from sim.evaluation_config import STOP_LIMITS
 from sim.fixture import XY_RANGE, YAW_RANGE
 
 Value = float | int | str
@@ -137,11 +138,21 @@ def _admittance_field(key: str) -> Callable[[CaseSetup, Any], None]:
     return apply
 
 
-def _evaluation_field(key: str, scale: float) -> Callable[[CaseSetup, Any], None]:
-    def apply(setup: CaseSetup, value: Any) -> None:
-        setup.evaluation[key] = float(value) * scale
+def _stop_limit(name: str, description: str) -> Axis:
+    """The axis of one of the safety stop's limits (:data:`STOP_LIMITS`)."""
+    lim = STOP_LIMITS[name]
 
-    return apply
+    def apply(setup: CaseSetup, value: Any) -> None:
+        setup.evaluation[lim.field] = float(value) * lim.scale
+
+    return Axis(
+        name=name,
+        unit=lim.unit,
+        low=lim.low,
+        high=lim.high,
+        apply=apply,
+        description=description,
+    )
 
 
 def _jack(key: str, scale: float) -> Callable[[CaseSetup, Any], None]:
@@ -240,30 +251,15 @@ AXES: dict[str, Axis] = {
             apply=_admittance_field("rc_translation"),
             description="R_c on an axis classified as translation (default 0.3)",
         ),
-        Axis(
-            name="force_limit_n",
-            unit="N",
-            low=1.0,
-            high=200.0,
-            apply=_evaluation_field("force_limit", 1.0),
-            description="the safety stop's force limit (default 25 N)",
+        _stop_limit("force_limit_n", "the safety stop's force limit (default 25 N)"),
+        _stop_limit(
+            "amplitude_limit_mm",
+            "vibration amplitude at or below which a run never stops (default 1)",
         ),
-        Axis(
-            name="amplitude_limit_mm",
-            unit="mm",
-            low=0.1,
-            high=5.0,
-            apply=_evaluation_field("amplitude_limit", 1e-3),
-            description="vibration amplitude at or below which a run never stops (default 1)",
-        ),
-        Axis(
-            name="amplitude_band_mm",
-            unit="mm",
-            low=0.0,
-            high=2.0,
-            apply=_evaluation_field("amplitude_margin", 1e-3),
-            description="resolution band above the amplitude limit: a run always stops at "
-            "limit + band (default 0.2, the jack's clearance)",
+        _stop_limit(
+            "amplitude_band_mm",
+            "resolution band above the amplitude limit: a run always stops at limit + band "
+            "(default 0.2, the jack's clearance)",
         ),
         _jack_offset(
             "x",

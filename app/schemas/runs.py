@@ -15,6 +15,11 @@ from app.schemas.base import (
     Out,
     SessionName,
 )
+from sim.evaluation_config import STOP_LIMITS
+
+_FORCE, _AMP, _BAND = (
+    STOP_LIMITS[k] for k in ("force_limit_n", "amplitude_limit_mm", "amplitude_band_mm")
+)
 
 # -- runs ------------------------------------------------------------------------------
 
@@ -101,24 +106,26 @@ class RunIn(Body):
     force: bool = Field(False, description="execute even if the dry run finds it unsafe")
     force_limit_n: Finite | None = Field(
         None,
-        ge=1.0,
-        le=200.0,
-        description="safety stop above this force [N], 1 to 200 (default 25)",
+        ge=_FORCE.low,
+        le=_FORCE.high,
+        description=f"safety stop above this force [N], {_FORCE.low:g} to {_FORCE.high:g} "
+        "(default 25)",
     )
     amplitude_limit_mm: Finite | None = Field(
         None,
-        ge=0.1,
-        le=5.0,
-        description="vibration amplitude [mm] at or below which the run never stops, 0.1 "
-        "to 5 (default 1.0, the paper's)",
+        ge=_AMP.low,
+        le=_AMP.high,
+        description="vibration amplitude [mm] at or below which the run never stops, "
+        f"{_AMP.low:g} to {_AMP.high:g} (default 1.0, the paper's)",
     )
     amplitude_band_mm: Finite | None = Field(
         None,
-        ge=0.0,
-        le=2.0,
-        description="width of the resolution band above the amplitude limit [mm], 0 to 2 "
-        "(default 0.2, the jack's clearance): at or above limit + band the run always "
-        "stops; the README gives the measured record for 0.2 and 0.4",
+        ge=_BAND.low,
+        le=_BAND.high,
+        description="width of the resolution band above the amplitude limit [mm], "
+        f"{_BAND.low:g} to {_BAND.high:g} (default 0.2, the jack's clearance): at or above "
+        "limit + band the run always stops; the README gives the measured record for 0.2 "
+        "and 0.4",
     )
     keep_disturbance: bool = Field(
         False,
