@@ -20,10 +20,23 @@ def _add_json(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+_TASKS = "rj45, usb_a, peg_round_8, peg_round_12, peg_rect_12"
+
+
+def _add_task(p: argparse.ArgumentParser, default: str = "rj45") -> None:
+    p.add_argument(
+        "--task",
+        default=None,
+        metavar="NAME|FILE.toml",
+        help=f"assembly task: {_TASKS}, or a TOML file (default: {default})",
+    )
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="lfd-studio",
-        description="LfD Studio: teach, learn and execute an RJ45 insertion by demonstration.",
+        description="LfD Studio: teach, learn and execute an insertion (RJ45, USB-A, pegs, "
+        "or a task of your own) by demonstration.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
@@ -60,13 +73,37 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--random-poses", type=int, default=None, help="N seeded random jack poses")
     p.add_argument("--random-range-mm", type=float, default=30.0, help="random x/y half-range")
     p.add_argument("--random-range-deg", type=float, default=15.0, help="random yaw half-range")
+    _add_task(p)
     _add_json(p)
     p.set_defaults(handler="app.commands.demo")
+
+    p = demo.add_parser(
+        "export", help="a folder of demonstrations as a LeRobot / robomimic dataset, CSV or NPZ"
+    )
+    p.add_argument("--demos", required=True, help="folder of .npz files (as `demo synth` writes)")
+    p.add_argument("--format", required=True, choices=("lerobot", "robomimic", "csv", "npz"))
+    p.add_argument("--out", required=True, help="new folder (robomimic: new .hdf5 file)")
+    p.add_argument("--fps", type=int, default=None, help="lerobot: frame rate to resample to")
+    _add_json(p)
+    p.set_defaults(handler="app.commands.demo_files")
+    p = demo.add_parser("import", help="a LeRobot / robomimic dataset as a folder `learn` reads")
+    p.add_argument("src", help="LeRobot dataset folder or robomimic .hdf5 file")
+    p.add_argument("--format", required=True, choices=("lerobot", "robomimic"))
+    p.add_argument("--out", required=True, help="new folder for demo_000.npz, ... and index.json")
+    _add_json(p)
+    p.set_defaults(handler="app.commands.demo_files")
 
     p = sub.add_parser("learn", help="SMMD-DTW alignment + GMM/GMR reference from demonstrations")
     p.add_argument("--demos", required=True, help="folder written by `demo synth`")
     p.add_argument("--clusters", type=int, default=10)
     p.add_argument("--components", type=int, default=12)
+    p.add_argument(
+        "--task-frames",
+        choices=("auto", "on", "off"),
+        default="auto",
+        help="task-parameterised GMM over the jack (and start) frames: on, off, or auto "
+        "(on when the demonstrations were taught at more than one jack pose)",
+    )
     p.add_argument("--out", required=True, help="model file (.npz)")
     _add_json(p)
     p.set_defaults(handler="app.commands.learn")
@@ -93,8 +130,9 @@ def _parser() -> argparse.ArgumentParser:
         "--amplitude-band-mm",
         type=float,
         default=None,
-        help="resolution band above the limit: always stop at limit + band (0.2)",
+        help="resolution band above the limit: always stop at limit + band (default: the play)",
     )
+    _add_task(p, "the model's")
     _add_json(p)
     p.set_defaults(handler="app.commands.execute")
 
@@ -111,11 +149,13 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--trials", type=int, default=4, help="trials per frequency (seeded phases)")
     p.add_argument("--amplitude-mm", type=float, default=1.0)
     p.add_argument("--model", default=None)
+    _add_task(p, "the model's, or rj45")
     p.add_argument("--out", required=True)
     _add_json(p)
     p.set_defaults(handler="app.commands.experiment")
     p = exp.add_parser("disturbance", help="labelled sweep of disturbance classification")
     p.add_argument("--model", default=None)
+    _add_task(p, "the model's, or rj45")
     _add_json(p)
     p.set_defaults(handler="app.commands.experiment")
     p = exp.add_parser("generalise", help="TP vs plain model at new jack poses")
@@ -131,6 +171,15 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--poses", default=None, help='new poses "x_mm,y_mm,yaw_deg;..."')
     p.add_argument("--workers", type=int, default=1, help="parallel runs (threads)")
     p.add_argument("--out", required=True, help="folder for the figure and generalise.json")
+    _add_task(p)
+    _add_json(p)
+    p.set_defaults(handler="app.commands.experiment")
+    p = exp.add_parser("tasks", help="every task: teach, learn, execute under disturbances")
+    p.add_argument("--task", default=None, metavar="NAME|FILE.toml", help="one task (default: all)")
+    p.add_argument("--seed", type=int, default=0, help="the scripted demonstrations' first seed")
+    p.add_argument("--trials", type=int, default=4, help="Table 1 trials per frequency")
+    p.add_argument("--out", default=None, help="folder for tasks.json and the figure")
+    p.add_argument("--markdown", default=None, help="also write the table as a docs page")
     _add_json(p)
     p.set_defaults(handler="app.commands.experiment")
 
@@ -191,6 +240,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="folder for rows.csv, results.json, PNGs")
     p.add_argument("--heatmap", default=None, metavar="X,Y", help="axes of the figures")
     p.add_argument("--force-unsafe", action="store_true")
+    _add_task(p, "the model's")
     p.add_argument("--jsonl", action="store_true", help="one JSON line per finished case")
     _add_json(p)
     p.set_defaults(handler="app.commands.sweep")
@@ -205,13 +255,24 @@ def _parser() -> argparse.ArgumentParser:
         ("serve", "live server: real-time ratio, state latency, scene push cost"),
         ("execute", "admittance + evaluation cost per control step"),
         ("sweep", "sweep throughput on serial, process and ray; live real time under load"),
+        ("datasets", "LeRobot / robomimic / CSV / NPZ export and import: time and size"),
     ):
         p = bench.add_parser(name, help=text)
         _add_json(p)
+        if name == "sim":
+            _add_task(p)
+        if name == "teach":
+            p.add_argument(
+                "--no-device", action="store_true", help="skip the devices' latency (Chromium)"
+            )
         if name == "sweep":
             p.add_argument("--cases", type=int, default=200, help="cases in the design")
             p.add_argument("--start-s", type=float, default=0.0, help="see `sweep --start-s`")
             p.add_argument("--no-live", action="store_true", help="skip the live-server part")
+        if name == "datasets":
+            p.add_argument(
+                "--count", type=int, default=100, help="the large set's demonstrations (6-1000)"
+            )
         p.set_defaults(handler=f"app.commands.bench_{name}")
     return parser
 

@@ -221,7 +221,7 @@ def error_response(exc: BaseException) -> tuple[int, str, str]:
         return 503, "store_error", str(exc)
     if isinstance(exc, SimError):
         # HandleNotHeld and RecorderError are about the studio's state, not the input.
-        from sim.haptic import HandleNotHeld
+        from sim.teaching.haptic import HandleNotHeld
 
         status = 409 if isinstance(exc, HandleNotHeld | RecorderError) else 422
         return status, _snake(type(exc).__name__), str(exc)

@@ -2,7 +2,7 @@
 
 Any object with attributes ``t``, ``position`` and ``force`` (and optionally
 ``orientation`` and ``torque``) is accepted, for example
-``sim.demonstration.Demonstration``; :func:`as_trajectories` turns each into
+``sim.teaching.demonstration.Demonstration``; :func:`as_trajectories` turns each into
 a frozen :class:`Trajectory` of float64 arrays and says precisely what is
 wrong with a malformed one. Demonstrations may differ in length and rate.
 
@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from learning.errors import InvalidDemonstration, NotEnoughDemonstrations
 
-__all__ = ["ChannelScaler", "Trajectory", "as_trajectories"]
+__all__ = ["ChannelScaler", "Trajectory", "as_trajectories", "assembly_task"]
 
 FloatArray = NDArray[np.float64]
 
@@ -187,3 +187,21 @@ class ChannelScaler:
     def transform(self, x: FloatArray) -> FloatArray:
         """(n, 6) SI -> (n, 6) dimensionless."""
         return (x - self.centre) / self.scale
+
+
+def assembly_task(demos: Sequence[Any]) -> str | None:
+    """The assembly task the demonstrations name (``meta["task"]``), None where none
+    does; demonstrations of different tasks are refused."""
+    names: set[str | None] = set()
+    for d in demos:
+        meta: object = getattr(d, "meta", None)
+        name: object = meta.get("task") if isinstance(meta, dict) else None  # type: ignore[union-attr]
+        names.add(name if isinstance(name, str) else None)
+    named = {n for n in names if n is not None}
+    if len(named) > 1 or (named and None in names):
+        shown = sorted(n if n is not None else "(none)" for n in names)
+        raise InvalidDemonstration(
+            f"the demonstrations are of different assembly tasks ({', '.join(shown)}); "
+            "learn from demonstrations of one task"
+        )
+    return next(iter(named), None)

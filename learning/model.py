@@ -136,6 +136,8 @@ class LearnedModel:
             K-means ([m]*3, [N]*3).
         quality: the quality report (JSON-serialisable).
         timings: seconds per stage ("segmentation", "dtw", "gmm", "gmr").
+        assembly_task: the assembly task the demonstrations were taught on (their
+            ``meta["task"]``), None where they name none (taught before tasks).
         task: frames and TP-GMM of a task-parameterised model, None for a
             plain one. For a TP model, ``t``, ``position``, ..., ``gmm``,
             ``orientation`` and ``torque`` are the model at ``task.situation``
@@ -165,6 +167,7 @@ class LearnedModel:
     orientation: FloatArray | None = None
     torque: FloatArray | None = None
     task: TaskParameters | None = None
+    assembly_task: str | None = None
 
     @property
     def frame_names(self) -> tuple[str, ...]:
@@ -299,6 +302,8 @@ class LearnedModel:
             "duration_s": self.duration,
             "demos": self.demos,
         }
+        if self.assembly_task is not None:
+            meta["assembly_task"] = self.assembly_task
         if self.task is not None:
             meta[META_KEY] = self.task.metadata()
         return meta
@@ -354,4 +359,11 @@ class LearnedModel:
             orientation=f64.get("orientation"),
             torque=f64.get("torque"),
             task=task,
+            assembly_task=_assembly_task(metadata.get("assembly_task")),
         )
+
+
+def _assembly_task(value: Any) -> str | None:
+    if value is None or isinstance(value, str):
+        return value
+    raise InvalidModel(f"model metadata assembly_task must be a name, got {value!r}")

@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 
 from learning.align import Alignment, align, warp_to_reference
 from learning.config import LearnConfig
-from learning.data import ChannelScaler, Trajectory, as_trajectories
+from learning.data import ChannelScaler, Trajectory, as_trajectories, assembly_task
 from learning.errors import InvalidConfig, InvalidFrame
 from learning.frames import Situation
 from learning.gmr import GaussianMixture, fit_gmm
@@ -267,6 +267,7 @@ def learn(
         InvalidConfig, InvalidFrame: see :mod:`learning.errors`.
     """
     cfg = config or LearnConfig()
+    assembly = assembly_task(demos)
     trajs = as_trajectories(demos)
     if cfg.reference is not None and cfg.reference >= len(trajs):
         raise InvalidConfig(
@@ -380,4 +381,5 @@ def learn(
         quality=quality,
         timings=clock.timings,
         task=params,
+        assembly_task=assembly,
     )

@@ -3,13 +3,16 @@
 
 import { api, attachHelp, hasToken, setToken } from "./js/api.js";
 import { $, guarded, h, num, showError } from "./js/dom.js";
+import { initDatasets } from "./js/datasets.js";
 import { initDemos, loadDemos } from "./js/demos.js";
 import { initExperiments, loadExperiments } from "./js/experiments.js";
 import { initFixture, refreshFixture } from "./js/fixture.js";
 import { initModels, loadModels } from "./js/models.js";
 import { initRuns, loadRuns } from "./js/runs.js";
 import { initSweeps, loadSweeps } from "./js/sweeps.js";
+import { getTeacher, initTeach } from "./js/teachpanel.js";
 import { on, setSession, state } from "./js/state.js";
+import { activateSession, loadTasks, showSessionTask } from "./js/tasks.js";
 
 let sampleWasPending = false;
 
@@ -22,17 +25,33 @@ async function loadSessions(select) {
   picker.replaceChildren(
     ...sessions.map((s) =>
       h("option", { value: s.name, selected: s.name === (select || state.session) },
-        `${s.name} (${plural(s.demonstrations, "demo")}, ${plural(s.models, "model")}, ${plural(s.runs, "run")})`),
+        `${s.name} [${s.task}] (${plural(s.demonstrations, "demo")}, ${plural(s.models, "model")}, ${plural(s.runs, "run")})`),
     ),
   );
+  sessionList = sessions;
+  showSessionTask(current());
   return sessions;
+}
+
+let sessionList = [];
+const current = () => sessionList.find((s) => s.name === state.session);
+
+/** The session chosen: the live cell takes its task (409 while recording or running). */
+async function chooseSession() {
+  showSessionTask(current());
+  try {
+    await activateSession(current());
+  } catch (err) {
+    showError($("#session-error"), err);
+  }
 }
 
 async function createSession(event) {
   event.preventDefault();
   const input = $("#session-name");
   await guarded(event.submitter, $("#session-error"), async () => {
-    const s = await api("/api/sessions", { json: { name: input.value.trim() } });
+    const task = $("#session-task").value || "rj45";
+    const s = await api("/api/sessions", { json: { name: input.value.trim(), task } });
     input.value = "";
     await loadSessions(s.name);
     setSession(s.name);
@@ -75,10 +94,11 @@ function setWide(on) {
   localStorage.setItem("lfd.viewerWide", on ? "1" : "0");
 }
 
-/** The embedded view connects its websocket on /embed: the viewer collapses its panel. */
-export function embedUrl(url) {
+/** The embedded view connects its websocket on /embed/<seat>: the viewer collapses its
+ * panel, and the view sits in this page's control seat (its devices drive while it holds). */
+export function embedUrl(url, seat) {
   const u = new URL(url);
-  const ws = `${u.protocol === "https:" ? "wss" : "ws"}://${u.host}/embed`;
+  const ws = `${u.protocol === "https:" ? "wss" : "ws"}://${u.host}/embed/${seat}`;
   return `${u.origin}${u.pathname}?websocket=${ws}`;
 }
 
@@ -92,13 +112,15 @@ function viewer(url) {
     $("#viewer-link").hidden = true;
     return;
   }
-  frame.src = embedUrl(url);
+  frame.src = embedUrl(url, getTeacher().seat);
   $("#viewer-link").href = url;
 }
 
 async function main() {
   initFixture();
+  initTeach();
   initDemos();
+  initDatasets();
   initModels();
   initRuns();
   initExperiments();
@@ -119,14 +141,16 @@ async function main() {
     $("#token-form").hidden = false;
   });
   const refreshSessions = () => loadSessions().catch((err) => showError($("#session-error"), err));
-  on("session", refreshSessions);
+  on("session", () => refreshSessions().then(chooseSession));
   on("demos", refreshSessions);
   on("models", refreshSessions);
   on("runs", refreshSessions);
   await health(true);
   setInterval(() => health(false), 2000);
   try {
+    await loadTasks();
     await loadSessions();
+    await chooseSession();
   } catch (err) {
     showError($("#session-error"), err);
   }

@@ -34,6 +34,7 @@ LONGEST_FIRST = (
     "e2e/test_view.py",  # ~59 s
     "app/test_hardening_fuzz.py",  # ~55 s
     "app/test_sweeps_backends.py",  # ~48 s
+    "e2e/test_datasets.py",  # ~42 s alone (a server start, two page tests)
     "app/test_api_loop.py",  # ~30 s
     "app/test_sweeps_ray.py",  # ~24 s with Ray's start
     "test_cli_execution.py",  # ~20 s
@@ -46,6 +47,7 @@ BESIDE_SOAK = (
     "sim/",
     "arch/",
     "app/test_store.py",
+    "app/test_store_recording.py",
     "app/test_sweeps_store.py",
 )
 _HERE = Path(__file__).resolve().parent
@@ -71,7 +73,7 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
 
 @pytest.fixture(scope="session")
 def scripted_demos():
-    from sim.demonstrator import synthesize_many
+    from sim.teaching.demonstrator import synthesize_many
 
     return synthesize_many(6, seed=0)
 
@@ -85,6 +87,6 @@ def learned_model(scripted_demos):
 
 @pytest.fixture(scope="session")
 def reference(learned_model):
-    from sim.reference import Reference
+    from sim.control.reference import Reference
 
     return Reference.from_model(learned_model)

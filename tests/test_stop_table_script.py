@@ -35,7 +35,7 @@ def test_two_taught_references_on_two_processes_are_summarised_against_the_band(
     big = [r for r in rows if r["amplitude_mm"] == 1.5]
     assert all(r["outcome"] == "stopped" and r["in_time"] for r in big)
     band = table["band"]
-    assert band["limit_mm"] == 1.0 and band["band_top_mm"] == 1.2
+    assert band["limit_mm"] == 1.0 and band["band_top_mm"] == 1.4  # the play across
     assert band["late_at_or_above_top"] == "0/2" and band["late_cases"] == []
     small = [r for r in rows if r["amplitude_mm"] == 1.0]
     stopped = sum(r["stop_periods"] is not None for r in small)

@@ -23,12 +23,14 @@ from app.api import (
     sessions,
     sweeps,
     system,
+    tasks,
     teach,
 )
 
 ROUTERS: tuple[APIRouter, ...] = (
     system.router,
     sessions.router,
+    tasks.router,
     teach.router,
     fixture.router,
     recordings.router,
@@ -56,8 +58,13 @@ _ERRORS = {
 }
 _READ_ERRORS = (404, 422, 503)
 #: Reads that can also be refused for the row's state: the file of a demonstration
-#: still being recorded, of a model not ready (learning, failed, interrupted).
-_READ_CONFLICTS = ("/api/demos/{demo_id}/data", "/api/models/{model_id}/data")
+#: still being recorded, of a model not ready (learning, failed, interrupted), the
+#: dataset of a session with no demonstrations yet.
+_READ_CONFLICTS = (
+    "/api/demos/{demo_id}/data",
+    "/api/models/{model_id}/data",
+    "/api/sessions/{session_id}/export",
+)
 _JOB_PATHS = (
     "/api/models",
     "/api/demos/synthesize",

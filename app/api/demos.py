@@ -19,7 +19,7 @@ from app.errors import PayloadTooLarge, UnsupportedMediaType
 from app.schemas import SESSION_DEFAULT, DemoOut, JobOut, SynthesizeIn
 from app.services import demo_formats, demos
 from app.services.core import Core
-from sim.demonstration import Demonstration
+from sim.teaching.demonstration import Demonstration
 
 #: ``{demo_id}``, but not the sibling route ``/synthesize`` (405 there, not 422).
 _ID = id_segment("demo_id", "synthesize")
@@ -81,12 +81,13 @@ async def import_demo(
             f"Content-Type {kind or '(none)'!r} is not a demonstration format; use "
             "application/json, text/csv or application/octet-stream (.npz)"
         )
-    data = await _read_limited(request, limits.MAX_UPLOAD)
+    data = await read_limited(request, limits.MAX_UPLOAD)
 
     return await run_in_threadpool(demos.import_demo, st, kind, data, session, name)
 
 
-async def _read_limited(request: Request, limit: int) -> bytes:
+async def read_limited(request: Request, limit: int) -> bytes:
+    """The request body, 413 as soon as it passes ``limit`` bytes."""
     declared = request.headers.get("content-length")
     if declared is not None and declared.isdigit() and int(declared) > limit:
         raise PayloadTooLarge(f"the body has {int(declared)} bytes; at most {limit} are accepted")

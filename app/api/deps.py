@@ -8,12 +8,13 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import Depends, Request
+from fastapi import Depends, Header, Request
 
 from app.errors import ServiceUnavailable
+from app.services.lease import SEAT_HEADER
 from app.services.studio import Studio
 
-__all__ = ["StudioDep", "studio"]
+__all__ = ["SeatDep", "StudioDep", "studio"]
 
 
 async def studio(request: Request) -> Studio:
@@ -25,3 +26,14 @@ async def studio(request: Request) -> Studio:
 
 
 StudioDep = Annotated[Studio, Depends(studio)]
+
+#: The ``X-Studio-Seat`` header of a page's device request (:mod:`app.services.lease`).
+SeatDep = Annotated[
+    str | None,
+    Header(
+        alias=SEAT_HEADER,
+        max_length=64,
+        description="the page's seat: the request needs control (409 otherwise); "
+        "absent: not leased",
+    ),
+]

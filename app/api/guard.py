@@ -7,6 +7,7 @@ task per request, to the 50 Hz state polls.
 from __future__ import annotations
 
 import hmac
+import re
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
@@ -17,6 +18,8 @@ __all__ = ["Guard"]
 
 #: The paths whose bodies may reach app.limits.MAX_UPLOAD (others: MAX_BODY).
 UPLOAD_PATHS = ("/api/demos",)
+#: Dataset uploads (``POST /api/sessions/{id}/import``) may reach it too.
+_UPLOAD_PATTERN = re.compile(r"/api/sessions/[^/]+/import")
 
 
 class Guard:
@@ -47,7 +50,8 @@ class Guard:
                 )
                 await error_json(exc)(scope, receive, send)
                 return
-        upload = scope.get("path") in UPLOAD_PATHS
+        path = str(scope.get("path", ""))
+        upload = path in UPLOAD_PATHS or _UPLOAD_PATTERN.fullmatch(path) is not None
         limit = limits.MAX_UPLOAD if upload else limits.MAX_BODY
         declared = headers.get(b"content-length", b"")
         if declared.isdigit() and int(declared) > limit:

@@ -10,7 +10,7 @@ from typing import Any
 
 from fastapi import APIRouter, status
 
-from app.api.deps import StudioDep
+from app.api.deps import SeatDep, StudioDep
 from app.schemas import DemoOut, RecordingStartIn
 
 router = APIRouter(prefix="/api/recordings", tags=["recordings"])
@@ -22,15 +22,19 @@ router = APIRouter(prefix="/api/recordings", tags=["recordings"])
     response_model=DemoOut,
     summary="Start recording a demonstration from the live cell",
 )
-def start_recording(st: StudioDep, body: RecordingStartIn | None = None) -> dict[str, Any]:
+def start_recording(
+    st: StudioDep, seat: SeatDep = None, body: RecordingStartIn | None = None
+) -> dict[str, Any]:
     """Begins a demonstration in ``session`` at ``rate_hz``; move the handle with
     ``/api/teach/*`` while it records. Every field has a default: no body is ``{}``.
-    409 while recording or while a run executes."""
+    409 while recording or while a run executes, or when the request's seat does not
+    hold control."""
+    st.lease.require(seat, "recording")
     return st.recordings.start(body or RecordingStartIn.model_validate({}))
 
 
 @router.post("/stop", response_model=DemoOut, summary="Stop recording; returns the demonstration")
-def stop_recording(st: StudioDep) -> dict[str, Any]:
+def stop_recording(st: StudioDep, seat: SeatDep = None) -> dict[str, Any]:
     """Ends the recording. The demonstration is ``complete`` when the plug ended
     latched, else ``incomplete`` (kept either way). 409 when nothing is recorded.
     422 ``recording_too_short`` when it has fewer than 2 samples (stopped within one

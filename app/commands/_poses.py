@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import math
 
+from sim.cell.fixture import FixturePose
 from sim.errors import InvalidParameter
-from sim.fixture import FixturePose
 
 __all__ = ["parse_poses"]
 

@@ -23,10 +23,10 @@ import numpy as np
 
 from app.commands._report import print_figures
 from sim import Cell, Disturbance, straight_insertion
-from sim.evaluation import ForceStateEvaluator
-from sim.execution import Executor
-from sim.experiments import vibration_experiment
-from sim.reference import Reference
+from sim.control.reference import Reference
+from sim.evaluation.evaluator import ForceStateEvaluator
+from sim.execution.executor import Executor
+from sim.experiments.vibration import vibration_experiment
 
 
 def _best(fn, reps: int = 5) -> float:
@@ -40,7 +40,7 @@ def _best(fn, reps: int = 5) -> float:
 
 def measure() -> dict[str, float]:
     from learning import learn
-    from sim.demonstrator import synthesize_many
+    from sim.teaching.demonstrator import synthesize_many
 
     t0 = time.perf_counter()
     model = learn(synthesize_many(6, seed=0))

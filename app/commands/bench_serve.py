@@ -53,9 +53,13 @@ _URL = re.compile(r"studio:\s+(http://\S+?)/?\s*$", re.M)
 _VISER = re.compile(r"3D view:\s+http://([^/:\s]+):(\d+)", re.M)
 
 
-def _start_server(data: Path, log: Path, timeout: float = 90.0) -> tuple[Any, str, int]:
+def _start_server(
+    data: Path, log: Path, timeout: float = 90.0, args: tuple[str, ...] = ()
+) -> tuple[Any, str, int]:
+    """``lfd-studio serve [args]`` on free ports, sample session off: (process, its
+    URL, the viser port), once it has printed both."""
     env = {**os.environ, "LFD_STUDIO_SAMPLE": "0", "PYTHONUNBUFFERED": "1"}
-    cmd = [sys.executable, "-m", "app.cli", "serve", "--port", "0", "--viser-port", "0"]
+    cmd = [sys.executable, "-m", "app.cli", "serve", "--port", "0", "--viser-port", "0", *args]
     with log.open("wb") as out:
         proc = subprocess.Popen(
             [*cmd, "--data", str(data)], stdout=out, stderr=subprocess.STDOUT, env=env

@@ -6,6 +6,7 @@ Figures (one JSON object):
     rtf_bare_contact: the same contact scene stepped with bare ``mj_step`` (no controller).
     controller_us: wall time of one controller evaluation [us].
     overhead_ratio: rtf_contact / rtf_bare_contact.
+    task: the assembly task the cell holds (``--task NAME|FILE.toml``, default RJ45).
 """
 
 from __future__ import annotations
@@ -17,7 +18,8 @@ import mujoco
 import numpy as np
 
 from app.commands._report import print_figures
-from sim import Cell, straight_insertion
+from app.commands._task import cell_of, task_from
+from sim import Task, straight_insertion
 
 
 def _rtf(fn, steps: int, dt: float, reps: int = 3) -> float:
@@ -29,8 +31,9 @@ def _rtf(fn, steps: int, dt: float, reps: int = 3) -> float:
     return steps * dt / best
 
 
-def measure(steps: int = 5000) -> dict[str, float]:
-    cell = Cell()
+def measure(steps: int = 5000, task: Task | None = None) -> dict[str, float | str]:
+    """The figures of the module docstring, in a cell of ``task`` (None: RJ45)."""
+    cell = cell_of(task or task_from(None))
     dt = cell.config.timestep
     cell.reset()
     cell.set_target(cell.home_position + [0.02, 0.01, 0.0])  # free motion, target offset
@@ -59,6 +62,7 @@ def measure(steps: int = 5000) -> dict[str, float]:
         ctrl.compute(d, target, rot)
     controller_us = (time.perf_counter() - t0) / n * 1e6
     return {
+        "task": cell.task.name,
         "rtf_free": round(rtf_free, 2),
         "rtf_contact": round(rtf_contact, 2),
         "rtf_bare_contact": round(rtf_bare, 2),
@@ -70,5 +74,5 @@ def measure(steps: int = 5000) -> dict[str, float]:
 
 
 def main(args: argparse.Namespace) -> int:
-    print_figures(measure(), as_json=args.json)
+    print_figures(measure(task=task_from(getattr(args, "task", None))), as_json=args.json)
     return 0

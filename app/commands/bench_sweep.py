@@ -175,8 +175,8 @@ def measure(cases: int = 200, start_s: float = 0.0, live: bool = True) -> dict[s
     from app.services.worker_tasks import sweep_model
     from app.services.workers import default_workers
     from learning import learn
-    from sim.demonstrator import synthesize_many
-    from sim.sweep import SweepDesign
+    from sim.experiments.sweep import SweepDesign
+    from sim.teaching.demonstrator import synthesize_many
 
     load_before = os.getloadavg()[0]
     model = sweep_model(learn(synthesize_many(6, seed=0)))

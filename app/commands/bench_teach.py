@@ -12,6 +12,9 @@ Figures (one JSON object):
     synth_six_wall_s: wall time to synthesise six demonstrations, seeds 0-5,
         including building the cell (goal < 10 s).
     synth_all_success: all six succeeded.
+    device_*: device input (gamepad, SpaceMouse, keyboard on the studio page in
+        Chromium) to TCP target, in simulation ticks beyond the page's send interval
+        (goal <= 2; :mod:`app.commands._bench_device`); ``--no-device`` skips them.
 
 The real-time factors are from the best (least disturbed) of the ``reps`` runs.
 """
@@ -23,11 +26,12 @@ import time
 
 import numpy as np
 
+from app.commands import _bench_device
 from app.commands._report import print_figures
 from sim import Cell
-from sim.demonstrator import ScriptedDemonstrator, synthesize_many
-from sim.haptic import HapticMapping
-from sim.recorder import Recorder, RecorderConfig
+from sim.teaching.demonstrator import ScriptedDemonstrator, synthesize_many
+from sim.teaching.haptic import HapticMapping
+from sim.teaching.recorder import Recorder, RecorderConfig
 
 #: Goals from the issue.
 GOAL_RATIO = 0.95
@@ -53,7 +57,7 @@ def _run(cell: Cell, *, record: bool, seed: int = 0) -> tuple[float, float, floa
     return cell.data.time - t_sim, wall, cpu
 
 
-def measure(reps: int = 9) -> dict[str, object]:
+def measure(reps: int = 9, device: bool = True) -> dict[str, object]:
     cell = Cell()
     _run(cell, record=True)  # warm-up: compiled kernels, caches
     wall = {True: np.inf, False: np.inf}
@@ -67,6 +71,7 @@ def measure(reps: int = 9) -> dict[str, object]:
     demos = synthesize_many(6, seed=0, rate=100.0)
     synth_s = time.perf_counter() - t0
     ratio = cpu[False] / cpu[True]
+    devices = _bench_device.measure() if device else {}
     return {
         "rtf_record_off": round(sim_s / wall[False], 2),
         "rtf_record_on": round(sim_s / wall[True], 2),
@@ -78,11 +83,16 @@ def measure(reps: int = 9) -> dict[str, object]:
         "synth_six_goal_s": GOAL_SYNTH_S,
         "synth_all_success": all(d.success for d in demos),
         "synth_durations_s": [round(d.duration, 2) for d in demos],
-        "goals_met": bool(ratio >= GOAL_RATIO and synth_s < GOAL_SYNTH_S),
+        "goals_met": bool(
+            ratio >= GOAL_RATIO
+            and synth_s < GOAL_SYNTH_S
+            and devices.get("device_goals_met", True) is not False
+        ),
         "rate_hz": 100.0,
+        **devices,
     }
 
 
 def main(args: argparse.Namespace) -> int:
-    print_figures(measure(), as_json=args.json)
+    print_figures(measure(device=not args.no_device), as_json=args.json)
     return 0

@@ -1,10 +1,10 @@
 """``lfd-studio demo synth``: synthesise scripted human-like demonstrations to files.
 
 Writes ``demo_000.npz``, ``demo_001.npz``, ... (one
-:class:`~sim.demonstration.Demonstration` each, seeds ``seed, seed + 1, ...``)
+:class:`~sim.teaching.demonstration.Demonstration` each, seeds ``seed, seed + 1, ...``)
 and ``index.json`` (the files with their metadata) into ``--out``. Prints a
 human summary with progress on stderr, or with ``--json`` one JSON object:
-``{"out", "count", "seed", "rate", "all_success", "wall_s", "demonstrations":
+``{"out", "task", "count", "seed", "rate", "all_success", "wall_s", "demonstrations":
 [{"file", "seed", "duration_s", "samples", "success", "complete",
 "peak_force_n", "fixture_pose": {"x_mm", "y_mm", "yaw_deg"}}, ...]}``.
 
@@ -13,6 +13,9 @@ Jack poses (offsets from the default pose, x and y within +-60 mm, yaw within
 "x_mm,y_mm,yaw_deg;..."``, or ``--random-poses N`` (N poses drawn with
 ``--seed`` within +-``--random-range-mm`` (30) and +-``--random-range-deg``
 (15)). Without either, every demonstration is at the default pose.
+
+``--task NAME|FILE.toml`` picks the assembly task (default RJ45); each
+demonstration names it (``meta["task"]``), and so does ``index.json``.
 """
 
 from __future__ import annotations
@@ -25,10 +28,11 @@ import time
 from pathlib import Path
 
 from app.commands._poses import parse_poses
-from sim import Cell, InvalidParameter
-from sim.demonstrator import synthesize
-from sim.fixture import FixturePose, random_fixture_poses
-from sim.recorder import check_rate
+from app.commands._task import cell_of, task_from
+from sim import InvalidParameter
+from sim.cell.fixture import FixturePose, random_fixture_poses
+from sim.teaching.demonstrator import synthesize
+from sim.teaching.recorder import check_rate
 
 #: Allowed number of demonstrations per call.
 COUNT_RANGE = (1, 100)
@@ -76,9 +80,10 @@ def _poses(args: argparse.Namespace) -> list[FixturePose] | None:
 def main(args: argparse.Namespace) -> int:
     count, seed, rate, out = _check(args)
     poses = _poses(args)
+    task = task_from(getattr(args, "task", None))
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    cell = Cell()
+    cell = cell_of(task)
     rows, index = [], []
     for i in range(count):
         pose = None if poses is None else poses[i % len(poses)]
@@ -108,7 +113,16 @@ def main(args: argparse.Namespace) -> int:
                 flush=True,
             )
     (out / "index.json").write_text(
-        json.dumps({"count": count, "seed": seed, "rate": rate, "demonstrations": index}, indent=2)
+        json.dumps(
+            {
+                "task": task.name,
+                "count": count,
+                "seed": seed,
+                "rate": rate,
+                "demonstrations": index,
+            },
+            indent=2,
+        )
     )
     wall = time.perf_counter() - t0
     ok = all(r["success"] for r in rows)
@@ -117,6 +131,7 @@ def main(args: argparse.Namespace) -> int:
             json.dumps(
                 {
                     "out": str(out),
+                    "task": task.name,
                     "count": count,
                     "seed": seed,
                     "rate": rate,
@@ -127,7 +142,7 @@ def main(args: argparse.Namespace) -> int:
             )
         )
     else:
-        print(f"{count} demonstration(s) at {rate:g} Hz in {out} ({wall:.1f} s):")
+        print(f"{count} {task.name} demonstration(s) at {rate:g} Hz in {out} ({wall:.1f} s):")
         for r in rows:
             print(
                 f"  {r['file']}  seed {r['seed']:>4}  {r['duration_s']:6.2f} s  "

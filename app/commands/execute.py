@@ -2,14 +2,19 @@
 
 ``--fixture-pose x_mm,y_mm,yaw_deg`` places the jack first (offsets from the
 default pose, +-60 mm and +-30 deg); a task-parameterised model is moved to it
-(:func:`sim.generalise.reference_for_cell`), a plain one runs as taught. The
+(:func:`sim.experiments.generalise.reference_for_cell`), a plain one runs as taught. The
 reference first goes through the 3-D force-field dry run; an unsafe one is
 refused (exit 2, with the reason) unless ``--force-unsafe``. ``--force-limit-n``,
 ``--amplitude-limit-mm`` and ``--amplitude-band-mm`` set the safety stop's limits
-(:meth:`sim.evaluation_config.EvaluationConfig.with_limits`). Prints the run's
+(:meth:`sim.evaluation.config.EvaluationConfig.with_limits`). Prints the run's
 summary (outcome, peak and average force, classification, events), or with
-``--json`` one object: ``{"outcome", "fixture_pose": {"x_mm", "y_mm",
+``--json`` one object: ``{"outcome", "task", "fixture_pose": {"x_mm", "y_mm",
 "yaw_deg"}, "dry_run": {...}, "summary": {...}}``.
+
+The cell holds the task the model was taught on (``model.assembly_task``; a
+model that names none is RJ45's); ``--task NAME|FILE.toml`` overrides it (a
+model taught on a user's task needs its file). A model taught on another task
+than the cell's is refused (exit 2), naming both.
 """
 
 from __future__ import annotations
@@ -18,11 +23,12 @@ import argparse
 import json
 import sys
 
+from app.commands._task import cell_of, model_task
 from app.model_io import load_model
-from sim import Cell, Disturbance, EvaluationConfig, InvalidParameter, UnsafeReference
-from sim.execution import ExecutionConfig, Executor
-from sim.forcefield import ForceField
-from sim.generalise import reference_for_cell
+from sim import Disturbance, EvaluationConfig, InvalidParameter, UnsafeReference
+from sim.execution.executor import ExecutionConfig, Executor, check_task
+from sim.execution.forcefield import ForceField
+from sim.experiments.generalise import reference_for_cell
 
 
 def disturbance_from_args(
@@ -54,10 +60,9 @@ def main(args: argparse.Namespace) -> int:
             raise InvalidParameter('--fixture-pose takes one pose "x_mm,y_mm,yaw_deg"')
         pose = poses[0]
     model = load_model(args.model)
-    cell = Cell()
-    if pose is not None:
-        cell.set_fixture_pose(pose)
+    cell = cell_of(model_task(model, getattr(args, "task", None)), pose)
     reference = reference_for_cell(model, cell)
+    check_task(reference, cell)  # before the dry run, which would judge the wrong part
     dry = ForceField(cell, reference).dry_run()
     if not dry.safe and not args.force_unsafe:
         raise UnsafeReference(
@@ -74,6 +79,7 @@ def main(args: argparse.Namespace) -> int:
     result = Executor(cell, reference, config).run(disturbance)
     out = {
         "outcome": result.outcome,
+        "task": cell.task.name,
         "fixture_pose": cell.fixture_pose.as_mm_deg(),
         "dry_run": dry.summary(),
         "summary": result.summary,
@@ -84,7 +90,8 @@ def main(args: argparse.Namespace) -> int:
         s = result.summary
         fp = cell.fixture_pose
         print(
-            f"outcome: {result.outcome}  ({s['controller']}, disturbance {s['disturbance']}, "
+            f"outcome: {result.outcome}  ({cell.task.name}, {s['controller']}, "
+            f"disturbance {s['disturbance']}, "
             f"jack at {fp.x_mm:g} mm, {fp.y_mm:g} mm, {fp.yaw_deg:g} deg)"
         )
         print(f"  peak |F| {s['peak_force_n']:.2f} N, average F {s['avg_force_n']}")

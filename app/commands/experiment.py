@@ -11,6 +11,8 @@ across frequencies, and writes ``table1.csv``, ``figure6_forces.png``,
 ``figure7_trajectory.png``, ``figure_frequency_response.png`` (mean |FY|
 against frequency for both controllers) and ``results.json`` into ``--out``.
 ``disturbance`` runs the labelled sweep and reports the classification accuracy.
+Both take ``--task NAME|FILE.toml`` (default: the model's task, or RJ45 without
+``--model``): the scripted demonstrations and every run's cell hold that task.
 ``generalise`` executes a task-parameterised and a plain model at new jack poses
 (:mod:`app.commands.experiment_generalise`).
 """
@@ -25,10 +27,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-from sim import Cell
+from app.commands._task import cell_of, model_task, task_from
+from sim import Task
+from sim.control.reference import Reference
 from sim.errors import InvalidParameter
-from sim.experiments import FIGURES, disturbance_sweep, vibration_experiment
-from sim.reference import Reference
+from sim.experiments.vibration import FIGURES, disturbance_sweep, vibration_experiment
 
 _FIELDS = (
     "freq_hz",
@@ -41,19 +44,33 @@ _FIELDS = (
 )
 
 
-def _reference(model_path: str | None, quiet: bool) -> tuple[Reference, Any]:
+def _reference(args: argparse.Namespace, quiet: bool) -> tuple[Reference, Task]:
+    """The reference of ``--model`` (or of six scripted demonstrations of ``--task``)
+    and the task its runs' cells hold; a model of another task is refused."""
     from app.model_io import load_model
+    from sim.execution.executor import check_task
 
-    if model_path is not None:
-        model = load_model(model_path)
+    ref = getattr(args, "task", None)
+    if args.model is not None:
+        model = load_model(args.model)
+        task = model_task(model, ref)
+        cell = cell_of(task)
     else:
         from learning import learn
-        from sim.demonstrator import synthesize_many
+        from sim.teaching.demonstrator import synthesize_many
 
+        task = task_from(ref)
+        cell = cell_of(task)
         if not quiet:
-            print("learning from six scripted demonstrations ...", file=sys.stderr, flush=True)
-        model = learn(synthesize_many(6, seed=0))
-    return Reference.from_model(model, dt=Cell().config.timestep), model
+            print(
+                f"learning from six scripted {task.name} demonstrations ...",
+                file=sys.stderr,
+                flush=True,
+            )
+        model = learn(synthesize_many(6, seed=0, cell=cell))
+    reference = Reference.from_model(model, dt=cell.config.timestep)
+    check_task(reference, cell)
+    return reference, task
 
 
 def _progress(quiet: bool, label: str):  # noqa: ANN202
@@ -171,9 +188,10 @@ def _vibration(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    reference, _ = _reference(args.model, args.json)
+    reference, task = _reference(args, args.json)
     exp = vibration_experiment(
         reference,
+        task=task,
         freqs=args.freqs,
         amplitude=args.amplitude_mm * 1e-3,
         trials=args.trials,
@@ -188,6 +206,7 @@ def _vibration(args: argparse.Namespace) -> int:
     figures = _plots(exp["results"], out)  # type: ignore[arg-type]
     figures.append(_response_plot(rows, out))  # type: ignore[arg-type]
     summary = {
+        "task": task.name,
         "rows": rows,
         "spread": exp["spread"],
         "trials": args.trials,
@@ -202,8 +221,8 @@ def _vibration(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     else:
         print(
-            f"Table 1: force over the vibration window, {args.amplitude_mm:g} mm in Y, "
-            f"mean (std) of {args.trials} trials"
+            f"Table 1 ({task.name}): force over the vibration window, "
+            f"{args.amplitude_mm:g} mm in Y, mean (std) of {args.trials} trials"
         )
         print(
             f"{'freq':>6} {'controller':>11} {'avg FX':>8} {'avg FZ':>8} {'mean|FY|':>15} "
@@ -225,8 +244,8 @@ def _vibration(args: argparse.Namespace) -> int:
 
 
 def _disturbance(args: argparse.Namespace) -> int:
-    reference, _ = _reference(args.model, args.json)
-    sweep = disturbance_sweep(reference, progress=_progress(args.json, "cases"))
+    reference, task = _reference(args, args.json)
+    sweep = disturbance_sweep(reference, progress=_progress(args.json, "cases"), task=task)
     if args.json:
         print(json.dumps(sweep))
     else:
@@ -248,4 +267,8 @@ def main(args: argparse.Namespace) -> int:
         from app.commands.experiment_generalise import main as generalise
 
         return generalise(args)
+    if args.experiment_command == "tasks":
+        from app.commands.experiment_tasks import main as tasks
+
+        return tasks(args)
     return _disturbance(args)

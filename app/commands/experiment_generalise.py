@@ -7,7 +7,7 @@ and a plain model from the same demonstrations, and executes both at
 ``--inside`` new poses within the taught range and ``--outside`` poses beyond
 it, up to ``--outside-factor`` times it (or at ``--poses "..."``). A pose is
 *inside* when it lies within the box spanned by the taught poses' x, y and
-yaw, per axis (see :mod:`sim.generalise`). New poses are drawn over the
+yaw, per axis (see :mod:`sim.experiments.generalise`). New poses are drawn over the
 nominal range (+-``--range-mm``, +-``--range-deg``, which the spread taught
 poses span); with ``--taught`` give the range to match, or ``--poses``.
 
@@ -15,7 +15,8 @@ Writes ``tp_model.npz`` and ``plain_model.npz`` (for ``lfd-studio execute
 --model ... --fixture-pose ...``), ``generalise_poses.png`` (the new poses by outcome, one panel per
 model, a short line along each jack's latch side for its yaw, the taught
 poses as black stars, the taught box dashed) and ``generalise.json`` into
-``--out``; prints a table, or with ``--json`` one object: ``{"rows": [{"pose":
+``--out``; ``--task NAME|FILE.toml`` picks the assembly task (default RJ45).
+Prints a table, or with ``--json`` one object: ``{"rows": [{"pose":
 [x_mm, y_mm, yaw_deg], "inside", "model": "tp"|"plain", "outcome", "success",
 "stopped", "peak_force_n", "final_depth_mm", "latch", "stop_reason"}, ...],
 "rates": {model: {"inside"|"outside"|"all": {"success", "runs", "rate"}}},
@@ -33,8 +34,13 @@ from pathlib import Path
 from typing import Any
 
 from app.commands._poses import parse_poses
+from app.commands._task import task_from
 from sim.errors import InvalidParameter
-from sim.generalise_experiment import GeneraliseConfig, generalise_experiment, teach_and_learn
+from sim.experiments.generalise_experiment import (
+    GeneraliseConfig,
+    generalise_experiment,
+    teach_and_learn,
+)
 
 _COLOURS = {"success": "tab:green", "failed": "tab:orange", "stopped": "tab:red"}
 
@@ -51,6 +57,7 @@ def _config(args: argparse.Namespace) -> GeneraliseConfig:
         seed=args.seed,
         taught=None if args.taught is None else tuple(parse_poses(args.taught, "--taught")),
         poses=None if args.poses is None else tuple(parse_poses(args.poses, "--poses")),
+        task=task_from(getattr(args, "task", None)),
     )
 
 
@@ -146,6 +153,7 @@ def main(args: argparse.Namespace) -> int:
         "range_deg": math.degrees(cfg.taught_yaw),
         "outside_factor": cfg.outside_factor,
         "seed": cfg.seed,
+        "task": cfg.task.name,
     }
     (out / "generalise.json").write_text(json.dumps(result, indent=1))
     if args.json:

@@ -1,13 +1,19 @@
 """``lfd-studio learn``: SMMD-DTW + GMM/GMR reference from a folder of demonstrations.
 
 Reads every ``*.npz`` in ``--demos`` (files written by ``demo synth``, one
-:class:`~sim.demonstration.Demonstration` each; ``index.json`` is not
+:class:`~sim.teaching.demonstration.Demonstration` each; ``index.json`` is not
 needed), skips recordings marked incomplete (interrupted), learns with
 ``--clusters`` phases and ``--components`` Gaussians, and writes the model to
-``--out`` (:func:`app.model_io.save_model`). Prints a human summary, with
-stage progress on stderr, or with ``--json`` one JSON object::
+``--out`` (:func:`app.model_io.save_model`). ``--task-frames auto|on|off`` is
+REST's ``task_frames`` (:func:`app.services.models.task_frames`): "on" learns a
+task-parameterised model over the demonstrations' frames (the jack's, and the
+start's where it varies), "off" a plain one, "auto" (the default) a
+task-parameterised one when the demonstrations were taught at more than one jack
+pose. Prints a human summary, with stage progress on stderr, or with ``--json``
+one JSON object::
 
     {"out", "n_demos", "skipped", "samples", "total_samples", "clusters",
+     "task", "task_parameterised", "frames",
      "components", "reference", "model": {"samples", "duration_s",
      "control_rate_hz"}, "timings_s": {"load", "segmentation", "dtw", "gmm",
      "gmr", "save", "total"}, "quality": {...summary...}}
@@ -28,7 +34,7 @@ from learning import LearnConfig, LearnedModel, NotEnoughDemonstrations, learn
 
 def _load(folder: Path) -> tuple[list[Any], list[str], list[str]]:
     """Demonstrations in ``folder`` (sorted by name), their file names, skipped names."""
-    from sim.demonstration import Demonstration
+    from sim.teaching.demonstration import Demonstration
 
     if not folder.is_dir():
         raise FileNotFoundError(f"--demos folder {folder} does not exist")
@@ -87,7 +93,10 @@ def main(args: argparse.Namespace) -> int:
     demos, names, skipped = _load(Path(args.demos))
     t_load = time.perf_counter() - t0
     config = LearnConfig(clusters=args.clusters, components=args.components)
-    model = learn(demos, config=config, progress=_progress(bool(args.json)))
+    from app.services.models import task_frames
+
+    frames = task_frames(demos, getattr(args, "task_frames", "auto"))
+    model = learn(demos, config=config, progress=_progress(bool(args.json)), frames=frames)
     t1 = time.perf_counter()
     out = save_model(model, args.out)
     t_save = time.perf_counter() - t1
@@ -100,6 +109,9 @@ def main(args: argparse.Namespace) -> int:
         "total_samples": int(sum(d.t.shape[0] for d in demos)),
         "clusters": config.clusters,
         "components": config.components,
+        "task": model.assembly_task or "rj45",
+        "task_parameterised": bool(model.frame_names),
+        "frames": list(model.frame_names),
         "reference": model.reference,
         "model": {
             "samples": int(model.t.shape[0]),
@@ -123,6 +135,10 @@ def main(args: argparse.Namespace) -> int:
         + (f", skipped incomplete {', '.join(skipped)}" if skipped else "")
         + f") -> {out}"
     )
+    kind = (
+        f"task-parameterised over {', '.join(model.frame_names)}" if model.frame_names else "plain"
+    )
+    print(f"  task {summary['task']}, {kind} model")
     print(
         f"  reference demo {model.reference} ({names[model.reference]}), "
         f"{config.clusters} phases, {config.components} Gaussians, "

@@ -14,6 +14,15 @@ case then a summary line; ``--json`` one final object ``{design, backend,
 cases, wall_s, cases_per_s, outcomes, rows}``. ``--out DIR`` writes
 ``rows.csv``, ``results.json`` and the heatmaps ``sweep_outcome.png`` and
 ``sweep_fy.png`` over ``--heatmap X,Y`` (default: the first two axes).
+
+The cells hold the model's task (``model.assembly_task``; ``--task NAME|FILE.toml``
+overrides it, a user's task needs its file). Before any case runs, the dry run
+checks the reference at every jack pose of the design (its ``jack_x_mm``,
+``jack_y_mm``, ``jack_yaw_deg`` axes; a task-parameterised model moved to each);
+one refusal refuses the sweep unless ``--force-unsafe``. RJ45 cases run on the
+backend; another task's run in threads of this process (``serial``: one,
+``process``: ``--workers``, default one per core; the report's ``backend`` says
+``threads``), each thread with its own cell of the task.
 """
 
 from __future__ import annotations
@@ -26,7 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from sim.errors import InvalidParameter
-from sim.sweep_axes import AXES, allowed_axes
+from sim.experiments.sweep_axes import AXES, allowed_axes
 
 
 def _value(name: str, text: str) -> Any:
@@ -115,54 +124,114 @@ class _Bar:
             sys.stderr.write("\n")
 
 
+def _dry_runs(model: Any, task: Any, poses: list[Any], force_unsafe: bool) -> int:
+    """The dry run at each jack pose of the design; the number of poses checked.
+
+    Raises:
+        UnsafeReference: it refused the reference at a pose (and not ``force_unsafe``).
+    """
+    from app.commands._task import cell_of
+    from sim import UnsafeReference
+    from sim.execution.executor import check_task
+    from sim.execution.forcefield import ForceField
+    from sim.experiments.generalise import reference_for_cell
+
+    cell = cell_of(task)
+    for pose in poses:
+        if cell.fixture_pose != pose:
+            cell.set_fixture_pose(pose)
+        reference = reference_for_cell(model, cell)
+        check_task(reference, cell)
+        dry = ForceField(cell, reference).dry_run()
+        if not dry.safe and not force_unsafe:
+            at = ", ".join(f"{k} {v:g}" for k, v in pose.as_mm_deg().items())
+            raise UnsafeReference(
+                f"the dry run refused the reference with the jack at {at}: "
+                + "; ".join(dry.reasons)
+                + " (pass --force-unsafe to sweep it anyway)"
+            )
+    return len(poses)
+
+
+def _task_rows(
+    args: argparse.Namespace, model: Any, task: Any, cases: list[Any], on_row: Any
+) -> list[dict[str, Any]]:
+    """The cases in threads of this process, on cells of ``task``."""
+    import os
+    import threading
+
+    from sim.experiments.generalise import reference_for_cell
+    from sim.experiments.task_sweep import run_task_cases
+
+    if args.backend == "ray":
+        raise InvalidParameter(
+            f"--backend ray sweeps RJ45 models; a {task.name} model sweeps on serial or process"
+        )
+    workers = 1 if args.backend == "serial" else args.workers or os.cpu_count() or 1
+    refs: dict[Any, Any] = {}
+    lock = threading.Lock()
+
+    def reference_at(cell: Any) -> Any:
+        p = cell.fixture_pose
+        key = (p.x, p.y, p.yaw) if model.frame_names else None  # a plain one: one for all
+        with lock:
+            if key not in refs:
+                refs[key] = reference_for_cell(model, cell)
+            return refs[key]
+
+    return run_task_cases(task, reference_at, cases, workers=workers, on_row=on_row)
+
+
 def main(args: argparse.Namespace) -> int:
+    from app.commands._task import model_task
     from app.model_io import load_model
     from app.services import sweep_report
     from app.services.sweep_backends import run_cases
-    from app.services.sweep_run import CaseDone, SweepRun
+    from app.services.sweep_run import SweepRun
     from app.services.worker_tasks import sweep_model
-    from sim import Cell, UnsafeReference
-    from sim.forcefield import ForceField
-    from sim.generalise import reference_for_cell
-    from sim.sweep import SweepDesign
+    from sim import BUILTIN_TASKS
+    from sim.experiments.sweep import SweepDesign
+    from sim.experiments.task_sweep import design_poses
 
     design = SweepDesign.from_dict(design_from_args(args))
-    if args.backend == "ray":
+    model = load_model(args.model)
+    task = model_task(model, getattr(args, "task", None))
+    on_backend = task == BUILTIN_TASKS["rj45"]  # the backends' workers hold RJ45 cells
+    if args.backend == "ray" and on_backend:
         from app.services.sweep_ray import require
 
         require()
-    model = load_model(args.model)
-    cell = Cell()
-    # The dry run at the default jack pose (a case at another pose is what the sweep maps).
-    dry = ForceField(cell, reference_for_cell(model, cell)).dry_run()
-    if not dry.safe and not args.force_unsafe:
-        raise UnsafeReference(
-            "the dry run refused the reference: "
-            + "; ".join(dry.reasons)
-            + " (pass --force-unsafe to sweep it anyway)"
-        )
+    cases = design.cases()
+    checked = _dry_runs(model, task, design_poses(cases), args.force_unsafe)
     bar = _Bar(len(design), sys.stderr.isatty() and not args.json and not args.jsonl)
 
-    def on_row(done: CaseDone) -> None:
+    def on_row(row: dict[str, Any]) -> None:
         bar.step()
         if args.jsonl:
-            print(json.dumps(done.row), flush=True)
+            print(json.dumps(row), flush=True)
 
     t0 = time.perf_counter()
-    rows = run_cases(
-        args.backend,
-        SweepRun(
-            model=sweep_model(model),
-            cases=design.cases(),
-            on_row=on_row,
-            workers=args.workers,
-            ray_address=args.ray_address,
-        ),
-    )
+    if on_backend:
+        rows = run_cases(
+            args.backend,
+            SweepRun(
+                model=sweep_model(model),
+                cases=cases,
+                on_row=lambda done: on_row(done.row),
+                workers=args.workers,
+                ray_address=args.ray_address,
+            ),
+        )
+        backend = args.backend
+    else:
+        rows = _task_rows(args, model, task, cases, on_row)
+        backend = "threads"
     wall = time.perf_counter() - t0
     out: dict[str, Any] = {
         "design": design.as_dict(),
-        "backend": args.backend,
+        "task": task.name,
+        "dry_run_poses": checked,
+        "backend": backend,
         "cases": len(rows),
         "wall_s": round(wall, 3),
         "cases_per_s": round(len(rows) / wall, 3),
@@ -176,7 +245,7 @@ def main(args: argparse.Namespace) -> int:
         print(json.dumps(out))
     else:
         print(
-            f"{len(rows)} cases in {wall:.1f} s on {args.backend} "
+            f"{len(rows)} {task.name} cases in {wall:.1f} s on {backend} "
             f"({out['cases_per_s']:.2f} cases/s): "
             + ", ".join(f"{k} {v}" for k, v in out["outcomes"].items())
         )

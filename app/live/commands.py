@@ -18,15 +18,15 @@ import numpy as np
 from app.errors import Conflict
 from app.live.fixture import fixture_info, rest_time
 from app.live.snapshot import MoveResult, Timings
-from sim.cell import Cell, CellState
-from sim.demonstration import Demonstration
-from sim.disturbance import Disturbance
-from sim.execution import ExecutionConfig, ExecutionResult, Executor, RunSession
-from sim.fixture import FixturePose
-from sim.haptic import HapticMapping
-from sim.recorder import ChunkCallback, Recorder, RecorderConfig
-from sim.reference import Reference
-from sim.run_record import RunRecord
+from sim.cell.core import Cell, CellState
+from sim.cell.disturbance import Disturbance
+from sim.cell.fixture import FixturePose
+from sim.control.reference import Reference
+from sim.execution.executor import ExecutionConfig, ExecutionResult, Executor, RunSession
+from sim.execution.record import RunRecord
+from sim.teaching.demonstration import Demonstration
+from sim.teaching.haptic import HapticMapping
+from sim.teaching.recorder import ChunkCallback, Recorder, RecorderConfig
 
 __all__ = ["LiveCommands", "RunListener"]
 
@@ -80,8 +80,9 @@ class LiveCommands:
     #: ended kept its disturbance going (``keep_disturbance``).
     _stop_at: float | None
     _kept: bool
-    #: ``call(fn)`` runs ``fn()`` in the simulation thread (:meth:`SimThread.call`).
-    call: Callable[[Callable[[], Any]], Any]
+    _dt: float
+    #: ``call(fn, timeout=...)`` runs ``fn()`` in the simulation thread (:meth:`SimThread.call`).
+    call: Callable[..., Any]
 
     # -- state (in the simulation thread) ------------------------------------------
 
@@ -212,6 +213,32 @@ class LiveCommands:
             return self.cell.set_fixture_pose(pose)
 
         return self.call(do)
+
+    def replace_cell(
+        self, cell: Cell, on_swap: Callable[[Cell], None] | None = None, timeout: float = 60.0
+    ) -> None:
+        """Make ``cell`` (built by the caller, for another task) the live cell; the old
+        one is dropped. Refused (:class:`Conflict`) while a run or a recording uses the
+        live cell. ``on_swap(cell)`` runs in this thread right after the swap, before the
+        next tick (the 3-D view rebuilds its scene there, so no frame of the new cell
+        reaches the old scene); the loop re-syncs to the wall clock after it."""
+
+        def do() -> None:
+            self._no_run("changing the live cell's task")
+            self._no_recording(
+                "changing the live cell's task is", "not possible until POST /api/recordings/stop"
+            )
+            self.haptic.release()
+            scale = self.haptic.scale
+            self.cell = cell
+            self.haptic = HapticMapping(cell, self.haptic.config)
+            self.haptic.set_scale(scale)
+            self._dt = float(cell.config.timestep)
+            self._stop_at, self._kept = None, False
+            if on_swap is not None:
+                on_swap(cell)
+
+        self.call(do, timeout)
 
     def check_idle(self, action: str) -> None:
         """Raise :class:`Conflict` if a live run or a recording is active."""

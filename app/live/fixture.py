@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from sim.disturbance import Disturbance
+from sim.cell.disturbance import Disturbance
 
 __all__ = ["fixture_info", "moving", "rest_time", "steps_until"]
 

@@ -1,9 +1,9 @@
 """The simulation thread: the one owner of the live cell's ``MjData``.
 
-One thread steps the live :class:`~sim.cell.Cell` in real time and owns
-everything that touches its data: the :class:`~sim.haptic.HapticMapping`
-(teaching), the :class:`~sim.recorder.Recorder` (while recording) and the
-live :class:`~sim.execution.RunSession` (while a real-time run executes).
+One thread steps the live :class:`~sim.cell.core.Cell` in real time and owns
+everything that touches its data: the :class:`~sim.teaching.haptic.HapticMapping`
+(teaching), the :class:`~sim.teaching.recorder.Recorder` (while recording) and the
+live :class:`~sim.execution.executor.RunSession` (while a real-time run executes).
 HTTP handlers and viser callbacks never step physics: they call the methods
 of :class:`SimThread`, which queue a command and wait for its reply, and they
 read the latest immutable :class:`~app.live.snapshot.Snapshot`. The
@@ -52,9 +52,9 @@ from app.live.commands import LiveCommands, LiveRecording, LiveRun
 from app.live.fixture import steps_until
 from app.live.sleep import SleepGate
 from app.live.snapshot import RealtimeMeter, Snapshot, Timings, slept, take_snapshot
-from sim.cell import Cell
-from sim.disturbance import Disturbance
-from sim.haptic import HapticConfig, HapticMapping
+from sim.cell.core import Cell
+from sim.cell.disturbance import Disturbance
+from sim.teaching.haptic import HapticConfig, HapticMapping
 
 log = logging.getLogger("lfd_studio.sim")
 

@@ -16,11 +16,11 @@ from typing import Any
 
 import numpy as np
 
-from sim.cell import CellState
-from sim.execution import RunSession
-from sim.feedback import ForceFeedback, force_feedback
-from sim.haptic import HapticMapping
-from sim.recorder import Recorder
+from sim.cell.core import CellState
+from sim.execution.executor import RunSession
+from sim.teaching.feedback import ForceFeedback, force_feedback
+from sim.teaching.haptic import HapticMapping
+from sim.teaching.recorder import Recorder
 
 __all__ = ["MoveResult", "RealtimeMeter", "Snapshot", "Timings", "slept", "take_snapshot"]
 

@@ -52,23 +52,36 @@ from app.schemas.sweeps import (  # noqa: F401 - part of this module's API
     SweepIn,
     SweepOut,
 )
-from sim.haptic import SCALE_RANGE
-from sim.recorder import RATE_RANGE
+from sim.teaching.haptic import SCALE_RANGE
+from sim.teaching.recorder import RATE_RANGE
 
 # -- sessions -----------------------------------------------------------------------
 
 
 class SessionIn(Body):
     name: SessionName = Field(description="a new, unique session name (1-100 characters)")
+    task: str = Field(
+        "rj45",
+        min_length=1,
+        max_length=100,
+        description="its assembly task: a built-in or user-defined task's name (GET /api/tasks)",
+    )
 
 
 class SessionOut(Out):
     id: int
     name: str
+    task: str = Field(description="the session's assembly task (GET /api/tasks/{name})")
     created: float = Field(description="Unix time [s]")
     demonstrations: int
     models: int
     runs: int
+
+
+class ActiveOut(Out):
+    session_id: int = Field(description="the session being taught")
+    task: str = Field(description="its task, which the live cell now holds")
+    rebuilt: bool = Field(description="the live cell was rebuilt (it held another task)")
 
 
 # -- teaching -----------------------------------------------------------------------
@@ -97,6 +110,24 @@ class ScaleIn(Body):
     )
 
 
+class ControlIn(Body):
+    seat: str = Field(
+        min_length=8,
+        max_length=64,
+        pattern=r"^[A-Za-z0-9-]+$",
+        description="the page's seat (a random id it keeps for its lifetime)",
+    )
+    name: str | None = Field(
+        None, min_length=1, max_length=60, description="how other pages name this one"
+    )
+
+
+class ControlOut(Out):
+    holder: str | None = Field(description="who holds control; null when it is free")
+    yours: bool = Field(description="the seat of this request holds it")
+    ttl_s: float = Field(description="a page's lease lapses this long after its last request [s]")
+
+
 class TeachOut(Out):
     held: bool = Field(description="the handle is held")
     scale: float = Field(description="haptic scale (target m per handle m)")
@@ -107,6 +138,13 @@ class TeachOut(Out):
     handle_to_target_ticks: int | None = Field(
         None, description="ticks (10 ms each) from queueing to effect"
     )
+    force_magnitude: float = Field(0.0, description="|force| on the plug [N]")
+    force_fraction: float = Field(
+        0.0, description="|force| over the warning level (1 at the warning), for a gauge"
+    )
+    force_level: Literal["ok", "caution", "limit"] = "ok"
+    latch: bool = Field(False, description="the latch has snapped behind the lip")
+    tick: int = Field(0, description="the simulation tick of this answer")
 
 
 # -- state --------------------------------------------------------------------------
@@ -126,6 +164,9 @@ class StateOut(Out):
     force_magnitude: float = Field(description="|force| [N]")
     force_level: Literal["ok", "caution", "limit"]
     force_warning: bool
+    force_fraction: float = Field(
+        description="|force| over the warning level (1 at the warning), for a gauge"
+    )
     fixture_pose: dict[str, float] = Field(
         description="the jack's pose: x_mm, y_mm, yaw_deg offsets from its default pose"
     )
@@ -165,7 +206,9 @@ class RecordingStartIn(Body):
         le=RATE_RANGE[1],
         description=f"recording rate [Hz], within [{RATE_RANGE[0]:g}, {RATE_RANGE[1]:g}]",
     )
-    source: Literal["rest", "gizmo"] = Field("rest", description="who drives the handle")
+    source: Literal["rest", "gizmo", "gamepad", "spacemouse", "keyboard"] = Field(
+        "rest", description="who drives the handle (the page's devices name themselves)"
+    )
 
 
 # -- demonstrations -------------------------------------------------------------------
@@ -188,6 +231,7 @@ class DemoOut(Out):
     source: str | None
     rate: float | None = Field(description="recording rate [Hz]")
     scale: float | None
+    task: str = Field("rj45", description="the assembly task it was recorded in")
     seed: int | None
 
 

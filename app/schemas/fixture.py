@@ -11,7 +11,7 @@ from app.schemas.base import Body, Out
 
 # -- the jack's pose ---------------------------------------------------------------------
 
-#: Allowed offsets of the jack from its default pose (sim.fixture checks again).
+#: Allowed offsets of the jack from its default pose (sim.cell.fixture checks again).
 FIXTURE_XY_MM = 60.0
 FIXTURE_YAW_DEG = 30.0
 

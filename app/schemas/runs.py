@@ -15,7 +15,7 @@ from app.schemas.base import (
     Out,
     SessionName,
 )
-from sim.evaluation_config import STOP_LIMITS
+from sim.evaluation.config import STOP_LIMITS
 
 _FORCE, _AMP, _BAND = (
     STOP_LIMITS[k] for k in ("force_limit_n", "amplitude_limit_mm", "amplitude_band_mm")
@@ -123,9 +123,9 @@ class RunIn(Body):
         ge=_BAND.low,
         le=_BAND.high,
         description="width of the resolution band above the amplitude limit [mm], "
-        f"{_BAND.low:g} to {_BAND.high:g} (default 0.2, the jack's clearance): at or above "
-        "limit + band the run always stops; the README gives the measured record for 0.2 "
-        "and 0.4",
+        f"{_BAND.low:g} to {_BAND.high:g} (default: the part's play across its opening, "
+        "2 x clearance per side; 0.4 for RJ45): at or above limit + band the run always "
+        "stops; docs/stop-table.md gives the measured record for the default",
     )
     keep_disturbance: bool = Field(
         False,

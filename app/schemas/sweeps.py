@@ -7,12 +7,13 @@ from typing import Any, Literal
 from pydantic import Field
 
 from app.schemas.base import Body, Finite, Out, SessionName
-from sim.sweep_axes import AXES
+from sim.experiments.sweep_axes import AXES
 
 # -- sweeps (robustness maps over a stored model) -----------------------------------------
 
 SweepBackend = Literal["serial", "process", "ray"]
-#: The design fields of a sweep body, as :meth:`sim.sweep.SweepDesign.from_dict` reads them.
+#: The design fields of a sweep body, as
+#: :meth:`sim.experiments.sweep.SweepDesign.from_dict` reads them.
 SWEEP_DESIGN_FIELDS = ("grid", "random", "samples", "fixed", "seed", "start_s")
 #: Every axis of the registry with its allowed values (the schema lists them).
 _AXES_TEXT = ", ".join(f"{a.name} {a.allowed()}" for a in AXES.values())

@@ -1,6 +1,6 @@
 """Demonstration files at the API: JSON, CSV and NPZ, each readable back exactly.
 
-* **NPZ**: :meth:`~sim.demonstration.Demonstration.to_npz_bytes`, the format
+* **NPZ**: :meth:`~sim.teaching.demonstration.Demonstration.to_npz_bytes`, the format
   of ``lfd-studio demo synth`` (arrays plus a JSON ``metadata`` entry).
 * **JSON**: ``{"format", "metadata", "arrays": {name: nested lists}}``; floats
   are written with the shortest repr that reads back to the same double, so
@@ -9,7 +9,7 @@
   ``# metadata: {json}``), a header (``t, position_x, ..., orientation_w, ...,
   latch``) and one row per sample, floats as shortest round-trip reprs.
 
-Units as in :data:`sim.demonstration.ARRAY_FIELDS`: s, m, N, N m, wxyz.
+Units as in :data:`sim.teaching.demonstration.ARRAY_FIELDS`: s, m, N, N m, wxyz.
 
 Every reader refuses, before building anything, a file with more than
 :data:`app.limits.MAX_SAMPLES` samples (413), an ``.npz`` that would expand
@@ -30,8 +30,8 @@ import numpy as np
 
 from app import limits
 from app.errors import MalformedJson, PayloadTooLarge
-from sim.demonstration import ARRAY_FIELDS, Demonstration
 from sim.errors import InvalidDemonstration
+from sim.teaching.demonstration import ARRAY_FIELDS, Demonstration
 
 FORMAT = "lfd-studio.demonstration/1"
 CSV_MAGIC = "# lfd-studio demonstration csv v1"
@@ -232,7 +232,7 @@ def from_csv(text: str) -> Demonstration:
 
 
 def from_npz(data: bytes) -> Demonstration:
-    """An ``.npz`` as :meth:`~sim.demonstration.Demonstration.to_npz_bytes` writes it.
+    """An ``.npz`` as :meth:`~sim.teaching.demonstration.Demonstration.to_npz_bytes` writes it.
 
     Each member's ``.npy`` header is read first: more than
     :data:`app.limits.MAX_SAMPLES` samples or more than

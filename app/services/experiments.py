@@ -18,12 +18,13 @@ from app.services.core import Core
 from app.services.jobs import Job
 from app.services.models import load_model
 from app.services.runs import run_out
+from app.services.tasks import check_model_task, session_task
 from app.services.workers import run_task
 
 __all__ = ["start_vibration"]
 
 
-def _vibration(st: Core, job: Job, run_id: int, model: Any, body: VibrationIn) -> Any:
+def _vibration(st: Core, job: Job, run_id: int, model: Any, body: VibrationIn, task: Any) -> Any:
     """The insertions in a worker process; progress and the result are written here."""
     runs = st.store.runs
     last = [0.0]
@@ -41,6 +42,7 @@ def _vibration(st: Core, job: Job, run_id: int, model: Any, body: VibrationIn) -
             "freqs": tuple(body.freqs_hz),
             "amplitude": body.amplitude_mm * 1e-3,
             "trials": body.trials,
+            "task": task,
         }
         result = run_task(
             st.jobs.workers,
@@ -70,14 +72,17 @@ def start_vibration(st: Core, body: VibrationIn) -> dict[str, Any]:
     returns the experiment as the API shows a run."""
     info, model = load_model(st, body.model_id)
     session_id = info["session_id"] if body.session is None else st.session_id(body.session)
+    task = session_task(st, session_id)
+    check_model_task(model, task, f"session {session_id}")
+    params = {**body.model_dump(), "task": task.name}
     with st.control:
         st.jobs.check_room("experiment")  # 429 busy: one experiment at a time
         run_id = st.store.runs.create(
-            session_id, kind="experiment", model_id=body.model_id, params=body.model_dump()
+            session_id, kind="experiment", model_id=body.model_id, params=params
         )
         st.jobs.submit(
             "experiment",
-            lambda job: _vibration(st, job, run_id, model, body),
+            lambda job: _vibration(st, job, run_id, model, body, task),
             ref={"run_id": run_id, "experiment": "vibration"},
         )
     return run_out(st, st.store.runs.get(run_id))

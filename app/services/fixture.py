@@ -11,7 +11,7 @@ from typing import Any
 
 from app.schemas import FIXTURE_XY_MM, FIXTURE_YAW_DEG, FixturePoseIn
 from app.services.core import Core
-from sim.fixture import FixturePose
+from sim.cell.fixture import FixturePose
 
 __all__ = ["fixture_out", "set_fixture_pose", "stop_disturbance"]
 

@@ -16,7 +16,7 @@
 
 Lane threads that need a simulated cell (synthesis) use
 :func:`app.services.worker_tasks.cell`, as the worker processes do: one
-:class:`~sim.cell.Cell` per thread, never the live one.
+:class:`~sim.cell.core.Cell` per thread, never the live one.
 """
 
 from __future__ import annotations

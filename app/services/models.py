@@ -21,26 +21,29 @@ from app.services.jobs import Job
 from app.services.worker_tasks import posed
 from app.services.workers import run_task
 from learning import LearnConfig, LearnedModel, LearningError
-from sim.fixture import FixturePose
+from sim.cell.fixture import FixturePose
 
 #: Longest a ``wait: true`` request waits for learning [s].
 LEARN_WAIT_S = 600.0
 
 
-def dry_run_summary(model: Any, pose: FixturePose | None = None) -> dict[str, Any]:
+def dry_run_summary(
+    model: Any, pose: FixturePose | None = None, task: Any = None
+) -> dict[str, Any]:
     """The force-field dry run of ``model``'s reference with the jack at ``pose`` (None:
-    the default pose; a task-parameterised model is moved there), in this worker's cell."""
-    from sim.forcefield import ForceField
-    from sim.generalise import reference_for_cell
+    the default pose; a task-parameterised model is moved there), in this worker's cell
+    of ``task`` (a :class:`sim.Task`; None: RJ45)."""
+    from sim.execution.forcefield import ForceField
+    from sim.experiments.generalise import reference_for_cell
 
-    cell = posed(pose)
+    cell = posed(pose, task)
     return ForceField(cell, reference_for_cell(model, cell)).dry_run().summary()
 
 
 def model_at_live(st: Core, model_id: int) -> LearnedModel:
     """Ready model ``model_id`` where the live jack stands (a task-parameterised model is
     moved to the live situation; a plain one is returned as stored)."""
-    from sim.generalise import model_for_cell
+    from sim.experiments.generalise import model_for_cell
 
     _, model = load_model(st, model_id)
     return model_for_cell(model, st.sim.cell)
@@ -49,6 +52,8 @@ def model_at_live(st: Core, model_id: int) -> LearnedModel:
 def _learn(
     st: Core, job: Job, model_id: int, demo_ids: list[int], cfg: LearnConfig, frames: str
 ) -> Any:
+    from app.services.tasks import session_task
+
     """Learning and its dry run in a worker process (this thread waits and writes)."""
     models = st.store.models
     try:
@@ -57,7 +62,12 @@ def _learn(
         out = run_task(
             st.jobs.workers,
             "app.services.worker_tasks:learn",
-            {"demos": demos, "config": cfg, "frames": task_frames(demos, frames)},
+            {
+                "demos": demos,
+                "config": cfg,
+                "frames": task_frames(demos, frames),
+                "task": session_task(st, models.get(model_id)["session_id"]),
+            },
             on_progress=lambda p: job.report(p["fraction"], p["stage"]),
             stop=job.stop_event,
         )
@@ -75,9 +85,9 @@ def task_frames(demos: list[Any], mode: str) -> list[dict[str, Any]] | None:
 
     ``mode``: "on", "off", or "auto" (task-parameterised when the demonstrations were
     taught at more than one jack pose). Only the frames that vary between the
-    demonstrations are kept, the jack's always (:func:`sim.generalise.varying_frames`).
+    demonstrations are kept, the jack's always (:func:`sim.experiments.generalise.varying_frames`).
     """
-    from sim.generalise import demo_situations, varying_frames
+    from sim.experiments.generalise import demo_situations, varying_frames
 
     poses = {d.fixture_pose for d in demos}
     if mode == "off" or (mode == "auto" and len(poses) < 2):
@@ -94,8 +104,8 @@ def taught_poses(demos: list[Any]) -> list[dict[str, float]]:
 
 def pose_inside(taught: list[dict[str, float]], pose: dict[str, float]) -> bool:
     """``pose`` lies in the box the taught poses span, per axis (x, y, yaw;
-    :func:`sim.generalise.is_inside`). Poses in mm/deg."""
-    from sim.generalise import is_inside, taught_box
+    :func:`sim.experiments.generalise.is_inside`). Poses in mm/deg."""
+    from sim.experiments.generalise import is_inside, taught_box
 
     def of(p: dict[str, float]) -> FixturePose:
         return FixturePose.from_mm_deg(p["x_mm"], p["y_mm"], p["yaw_deg"])
@@ -107,6 +117,7 @@ def model_out(st: Core, info: dict[str, Any], *, rate_hz: float | None = None) -
     """A model's info as the API shows it; with the decimated reference when ``rate_hz``."""
     out = {k: v for k, v in info.items() if k not in ("metadata", "arrays")}
     meta = info.get("metadata") or {}
+    out["task"] = meta.get("assembly_task") or info["params"].get("task") or "rj45"
     job = st.jobs.find("learn", model_id=info["id"])
     if job is not None and job.active:
         out["progress"] = {"stage": job.stage, "fraction": round(job.progress, 3)}
@@ -179,12 +190,20 @@ def create_model(st: Core, body: LearnIn) -> dict[str, Any]:
                 "plug latched); leave it out or pass allow_incomplete: true"
             )
     session_id = infos[0]["session_id"] if body.session is None else st.session_id(body.session)
+    task = st.store.sessions.get(session_id)["task"]
+    for info in infos:
+        if info["task"] != task:
+            raise Unprocessable(
+                f"demonstration {info['id']} was recorded on task {info['task']!r} but session "
+                f"{session_id} holds task {task!r}; learn from demonstrations of its task"
+            )
     cfg = LearnConfig(clusters=body.clusters, components=body.components, workers=1)
     params = {
         "clusters": body.clusters,
         "components": body.components,
         "allow_incomplete": body.allow_incomplete,
         "task_frames": body.task_frames,
+        "task": task,
     }
     with st.control:
         st.jobs.check_room("learn")  # 429 busy: nothing is created when the lane is full
@@ -228,11 +247,12 @@ def force_field(st: Core, model_id: int) -> dict[str, Any]:
     """The force field of model ``model_id`` on a grid slice and its dry-run verdict, in
     this worker's own cell with the jack where the live one stands:
     ``{"points": (n, 3) [m], "vectors": (n, 3) [N], "verdict"}``."""
-    from sim.forcefield import ForceField
-    from sim.generalise import reference_for_cell
+    from app.services.tasks import session_task
+    from sim.execution.forcefield import ForceField
+    from sim.experiments.generalise import reference_for_cell
 
-    cell = posed(st.sim.cell.fixture_pose)
-    _, model = load_model(st, model_id)
+    info, model = load_model(st, model_id)
+    cell = posed(st.sim.cell.fixture_pose, session_task(st, info["session_id"]))
     ff = ForceField(cell, reference_for_cell(model, cell))
     points, vectors = ff.grid()
     return {

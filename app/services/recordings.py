@@ -23,8 +23,8 @@ from app import limits
 from app.errors import ApiError, Conflict, RecordingTooShort
 from app.schemas import RecordingStartIn
 from app.services.core import Core
-from sim.demonstration import Demonstration
 from sim.errors import RecorderError
+from sim.teaching.demonstration import Demonstration
 
 log = logging.getLogger("lfd_studio.recordings")
 

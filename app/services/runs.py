@@ -1,7 +1,7 @@
 """The run service: execute a model with admittance control under a disturbance, in the background.
 
 One run at a time. A real-time run (the default) executes in the live cell:
-the simulation thread ticks its :class:`~sim.execution.RunSession` at wall
+the simulation thread ticks its :class:`~sim.execution.executor.RunSession` at wall
 clock pace, so it is visible in the 3-D view, and reports events, progress
 and the final record through :class:`RunService` (a
 :class:`~app.live.RunListener`) to the store writer. A headless run
@@ -24,14 +24,15 @@ from app.schemas import RunIn
 from app.services.core import Core
 from app.services.jobs import Job
 from app.services.models import dry_run_summary, load_model
+from app.services.tasks import check_model_task, session_task
 from app.services.workers import run_task
-from sim.disturbance import Disturbance
+from sim.cell.disturbance import Disturbance
+from sim.cell.fixture import FixturePose
 from sim.errors import UnsafeReference
-from sim.evaluation_config import EvaluationConfig
-from sim.execution import ExecutionConfig, ExecutionResult
-from sim.fixture import FixturePose
-from sim.generalise import reference_for_cell
-from sim.run_record import RunRecord
+from sim.evaluation.config import EvaluationConfig
+from sim.execution.executor import ExecutionConfig, ExecutionResult
+from sim.execution.record import RunRecord
+from sim.experiments.generalise import reference_for_cell
 
 _STATUS = {"success": "succeeded", "failed": "failed", "stopped": "stopped"}
 
@@ -77,8 +78,16 @@ class RunService:
         )
         config = ExecutionConfig(use_admittance=body.admittance, evaluation=evaluation)
         session_id = info["session_id"] if body.session is None else st.session_id(body.session)
+        task = session_task(st, session_id)
+        check_model_task(model, task, f"session {session_id}")
+        if body.realtime and st.sim.cell.task.name != task.name:
+            raise Conflict(
+                f"the live cell holds task {st.sim.cell.task.name!r}, session {session_id} task "
+                f"{task.name!r}; POST /api/sessions/{session_id}/activate first, or run it "
+                "headless (realtime: false)"
+            )
         pose = st.sim.cell.fixture_pose
-        verdict = self._verdict(body.model_id, info, model, pose)
+        verdict = self._verdict(body.model_id, info, model, pose, task)
         if not verdict.get("safe", False) and not body.force:
             raise UnsafeReference(
                 f"the dry run refuses model {body.model_id}: "
@@ -86,9 +95,16 @@ class RunService:
                 "execute it anyway"
             )
         reference = reference_for_cell(model, st.sim.cell)
-        params = {**body.model_dump(), "dry_run": verdict, "fixture_pose": pose.as_mm_deg()}
+        params = {
+            **body.model_dump(),
+            "dry_run": verdict,
+            "fixture_pose": pose.as_mm_deg(),
+            "task": task.name,
+        }
         with st.control:
-            if st.sim.cell.fixture_pose != pose:
+            if st.sim.cell.fixture_pose != pose or (
+                body.realtime and st.sim.cell.task.name != task.name
+            ):
                 raise Conflict("the jack moved while the run was being prepared; start it again")
             if self._active is not None:
                 raise Conflict(
@@ -117,7 +133,9 @@ class RunService:
                 else:
                     st.jobs.submit(
                         "run",
-                        lambda job: self._headless(job, run_id, model, config, disturbance, pose),
+                        lambda job: self._headless(
+                            job, run_id, model, config, disturbance, (pose, task)
+                        ),
                         ref={"run_id": run_id},
                     )
             except BaseException as exc:
@@ -128,7 +146,7 @@ class RunService:
         return st.store.runs.get(run_id)
 
     def _verdict(
-        self, model_id: int, info: dict[str, Any], model: Any, pose: FixturePose
+        self, model_id: int, info: dict[str, Any], model: Any, pose: FixturePose, task: Any
     ) -> dict[str, Any]:
         """The dry run's verdict with the jack at ``pose``: the one learning stored (at the
         default pose), else computed once per model and pose."""
@@ -138,7 +156,7 @@ class RunService:
         key = (model_id, pose)
         verdict = self._st.dry_runs.get(key)
         if verdict is None:
-            verdict = self._st.dry_runs[key] = dry_run_summary(model, pose)
+            verdict = self._st.dry_runs[key] = dry_run_summary(model, pose, task)
         return verdict
 
     def _release(self, run_id: int) -> None:
@@ -218,9 +236,10 @@ class RunService:
         model: Any,
         config: ExecutionConfig,
         disturbance: Disturbance,
-        pose: FixturePose,
+        where: tuple[FixturePose, Any],
     ) -> dict[str, Any]:
-        """A headless run in a worker process; its events and progress come back here
+        """A headless run in a worker process (``where``: the jack pose and the task whose
+        cell it runs in); its events and progress come back here
         and go through the store writer (in order), then the result."""
         st, runs = self._st, self._st.store.runs
         sent = [0]
@@ -236,7 +255,8 @@ class RunService:
             runs.mark_running(run_id)
             payload = {
                 "learned": model,
-                "pose": pose,
+                "pose": where[0],
+                "task": where[1],
                 "config": config,
                 "disturbance": disturbance,
             }

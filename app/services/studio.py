@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from app.services.core import Core
+from app.services.lease import TeachLease
 from app.services.recordings import RecordingService
 from app.services.runs import RunService
 
@@ -18,11 +19,14 @@ class Studio(Core):
     Attributes:
         recordings: starts and stops the live recording.
         runs: starts, stops and records runs.
+        lease: who holds control (one teacher at a time: a viser client or a page).
     """
 
     recordings: RecordingService = field(init=False)
     runs: RunService = field(init=False)
+    lease: TeachLease = field(init=False)
 
     def __post_init__(self) -> None:
         self.recordings = RecordingService(self)
         self.runs = RunService(self)
+        self.lease = TeachLease()

@@ -1,7 +1,7 @@
 """Where a sweep's cases run: ``serial`` (this thread), ``process`` (a worker pool,
 the default) or ``ray`` (a Ray cluster: :mod:`app.services.sweep_ray`).
 
-Every backend runs :func:`sim.sweep.run_case` on the same cases with the same
+Every backend runs :func:`sim.experiments.sweep.run_case` on the same cases with the same
 reference, so one design gives the same rows, row for row, on each (a case's
 result depends on the case alone, never on the worker or the order). Rows are
 handed to ``on_row`` as they finish (any order) and returned sorted by case
@@ -22,7 +22,7 @@ from typing import Any
 from app.services.sweep_run import ATTEMPTS, SWEEP_PRIORITY, CaseDone, SweepRun
 from app.services.workers import WorkerDied, WorkerPool
 from sim.errors import InvalidParameter
-from sim.sweep import Case, CaseCancelled, error_row
+from sim.experiments.sweep import Case, CaseCancelled, error_row
 
 __all__ = ["BACKENDS", "run_cases"]
 
@@ -51,9 +51,9 @@ def run_cases(backend: str, run: SweepRun) -> list[dict[str, Any]]:
 
 def _serial(run: SweepRun) -> list[dict[str, Any]]:
     from app.services import worker_tasks
-    from sim.sweep import run_case
+    from sim.experiments.sweep import run_case
 
-    cell = worker_tasks.cell()
+    cell = worker_tasks.cell(run.model.task)
     ref = worker_tasks.reference_at(run.model)
     rows: list[dict[str, Any]] = []
     for case in run.cases:

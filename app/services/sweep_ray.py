@@ -33,7 +33,7 @@ from typing import Any
 from app.services.sweep_run import ATTEMPTS, CaseDone, SweepRun
 from app.services.workers import TaskContext, default_workers
 from sim.errors import InvalidParameter
-from sim.sweep import Case, error_row
+from sim.experiments.sweep import Case, error_row
 
 __all__ = [
     "ADDRESS_ENV",

@@ -9,7 +9,7 @@ from typing import Any
 
 from app.services.worker_tasks import SweepModel
 from app.services.workers import WorkerPool
-from sim.sweep import Case
+from sim.experiments.sweep import Case
 
 __all__ = ["ATTEMPTS", "SWEEP_PRIORITY", "CaseDone", "SweepRun"]
 

@@ -22,9 +22,10 @@ from app.services.models import load_model
 from app.services.sweep_backends import run_cases
 from app.services.sweep_report import axes_of, to_csv
 from app.services.sweep_run import CaseDone, SweepRun
+from app.services.tasks import check_model_task, session_task
 from app.services.worker_tasks import SweepModel, sweep_model
 from app.store import InvalidRecord
-from sim.sweep import SweepDesign
+from sim.experiments.sweep import SweepDesign
 
 __all__ = ["resume_sweep", "start_sweep", "stop_sweep", "sweep_csv", "sweep_out"]
 
@@ -34,6 +35,7 @@ def sweep_out(st: Core, info: dict[str, Any], *, rows: bool = False) -> dict[str
     del st
     out = {**info, "axes": axes_of(info["design"])}
     out["design"] = {k: v for k, v in info["design"].items() if k != "ray_address"}
+    out["task"] = info["design"].get("task", "rj45")
     out["rows"] = None
     if rows:
         out["rows"] = info.get("rows")
@@ -56,7 +58,7 @@ def sweep_csv(st: Core, sweep_id: int) -> str:
 
 
 def _design_fields(stored: dict[str, Any]) -> dict[str, Any]:
-    return {k: v for k, v in stored.items() if k != "ray_address"}
+    return {k: v for k, v in stored.items() if k not in ("ray_address", "task")}
 
 
 def _check_backend(backend: str) -> None:
@@ -73,7 +75,9 @@ def start_sweep(st: Core, body: SweepIn) -> dict[str, Any]:
     _check_backend(body.backend)
     info, model = load_model(st, body.model_id)
     session_id = info["session_id"] if body.session is None else st.session_id(body.session)
-    stored = design.as_dict()
+    task = session_task(st, session_id)
+    check_model_task(model, task, f"session {session_id}")
+    stored = {**design.as_dict(), "task": task.name}
     if body.ray_address is not None:
         stored["ray_address"] = body.ray_address
     with st.control:
@@ -85,7 +89,8 @@ def start_sweep(st: Core, body: SweepIn) -> dict[str, Any]:
             backend=body.backend,
             cases=len(design),
         )
-        _submit(st, sweep_id, design, sweep_model(model), body.backend, body.ray_address)
+        model_ = sweep_model(model, task)
+        _submit(st, sweep_id, design, model_, body.backend, body.ray_address)
     return get_sweep(st, sweep_id, rows=False)
 
 
@@ -179,9 +184,10 @@ def resume_sweep(st: Core, sweep_id: int) -> dict[str, Any]:
     design = SweepDesign.from_dict(_design_fields(info["design"]))
     _check_backend(info["backend"])
     _, model = load_model(st, info["model_id"])
+    task = session_task(st, info["session_id"])
     with st.control:
         st.jobs.check_room("sweep")
         st.store.sweeps.reopen(sweep_id)
         ray_address = info["design"].get("ray_address")
-        _submit(st, sweep_id, design, sweep_model(model), info["backend"], ray_address)
+        _submit(st, sweep_id, design, sweep_model(model, task), info["backend"], ray_address)
     return get_sweep(st, sweep_id, rows=False)

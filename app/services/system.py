@@ -29,6 +29,9 @@ def state_dict(st: Core) -> dict[str, Any]:
         "force_magnitude": fb.magnitude,
         "force_level": fb.level,
         "force_warning": fb.warning,
+        "force_fraction": fb.fraction,
+        "task": st.sim.cell.task.name,  # the live cell's (POST /api/sessions/{id}/activate)
+        "scene_rebuilds": getattr(st.scene, "rebuilds", 0),
         "fixture_pose": st.sim.cell.fixture_pose.as_mm_deg(),
         "fixture_offset": s.fixture_offset,
         "fixture_offset_mm": s.fixture_offset * 1e3,

@@ -5,7 +5,7 @@ few sweep models it was sent and their references per jack pose (by the
 model's digest), so that a sweep's cases cost their simulation and little
 else. Payloads carry plain arrays and the sim package's frozen configs;
 results go back as plain values (rows, arrays,
-:class:`~sim.execution.ExecutionResult`). Nothing here touches the store.
+:class:`~sim.execution.executor.ExecutionResult`). Nothing here touches the store.
 
 The same functions run in the caller's thread when there is no pool
 (``call(..., TaskContext(...))``), so both paths compute the same thing.
@@ -45,19 +45,33 @@ _models: OrderedDict[str, Any] = OrderedDict()
 _kept_lock = threading.Lock()
 
 
-def cell() -> Any:
-    """This thread's cell, built once (a worker process runs its tasks in one thread; a
-    caller without a pool runs them in its own threads, each with its own cell)."""
-    found = getattr(_local, "cell", None)
-    if found is None:
-        from sim import Cell
+#: Cells a thread keeps, one per assembly task (the last few used).
+_KEEP_CELLS = 2
 
-        found = _local.cell = Cell()
+
+def cell(task: Any = None) -> Any:
+    """This thread's cell of assembly task ``task`` (a :class:`sim.Task`; None: the
+    default, RJ45), built once (a worker process runs its tasks in one thread; a caller
+    without a pool runs them in its own threads, each with its own cells)."""
+    from sim import load_task
+
+    task = load_task(task)
+    cells: OrderedDict[Any, Any] | None = getattr(_local, "cells", None)
+    if cells is None:
+        cells = _local.cells = OrderedDict()
+    found = cells.get(task)
+    if found is None:
+        from sim import Cell, CellConfig
+
+        found = cells[task] = Cell(CellConfig(task=task))
+        while len(cells) > _KEEP_CELLS:
+            cells.popitem(last=False)
+    cells.move_to_end(task)
     return found
 
 
 def warm(_payload: Any = None, _ctx: TaskContext | None = None) -> None:
-    """Build the cell (a worker's initializer)."""
+    """Build the default cell (a worker's initializer)."""
     cell()
 
 
@@ -69,15 +83,17 @@ class SweepModel:
     Attributes:
         key: a digest of the arrays and metadata (workers keep the model by it).
         arrays: :meth:`LearnedModel.to_arrays`; metadata: :meth:`LearnedModel.metadata`.
+        task: the :class:`sim.Task` whose cell the cases run in (None: RJ45).
     """
 
     key: str
     arrays: dict[str, Any]
     metadata: dict[str, Any]
+    task: Any = None
 
 
-def sweep_model(model: Any) -> SweepModel:
-    """The :class:`SweepModel` of a :class:`~learning.LearnedModel`."""
+def sweep_model(model: Any, task: Any = None) -> SweepModel:
+    """The :class:`SweepModel` of a :class:`~learning.LearnedModel`, run in ``task``'s cell."""
     import hashlib
     import json
 
@@ -89,7 +105,9 @@ def sweep_model(model: Any) -> SweepModel:
     for name in sorted(arrays):
         arr = np.ascontiguousarray(arrays[name])
         h.update(name.encode() + str(arr.shape).encode() + arr.dtype.str.encode() + arr.tobytes())
-    return SweepModel(key=h.hexdigest()[:16], arrays=arrays, metadata=metadata)
+    if task is not None:
+        h.update(json.dumps(task.as_dict(), sort_keys=True, default=str).encode())
+    return SweepModel(key=h.hexdigest()[:16], arrays=arrays, metadata=metadata, task=task)
 
 
 def _kept(kept: OrderedDict[Any, Any], key: Any, keep: int, make: Callable[[], Any]) -> Any:
@@ -121,9 +139,9 @@ def _learned(model: SweepModel) -> Any:
 
 def reference_at(model: SweepModel) -> Callable[[Any], Any]:
     """``at(cell) -> Reference``: ``model`` at the cell's jack pose
-    (:func:`sim.generalise.reference_for_cell`: a task-parameterised model moves with
+    (:func:`sim.experiments.generalise.reference_for_cell`: a task-parameterised model moves with
     the jack, a plain one stays as taught), computed once per model and pose and kept."""
-    from sim.generalise import reference_for_cell
+    from sim.experiments.generalise import reference_for_cell
 
     key, learned = model.key, _learned(model)
 
@@ -138,22 +156,25 @@ def reference_at(model: SweepModel) -> Callable[[Any], Any]:
 
 def sweep_case(payload: dict[str, Any], ctx: TaskContext) -> tuple[dict[str, Any], float]:
     """One sweep case: ``{"model": SweepModel, "case": Case.as_dict()}`` -> (row,
-    seconds it computed). The jack goes where the case says (:func:`sim.sweep.run_case`).
+    seconds it computed). The jack goes where the case says
+    (:func:`sim.experiments.sweep.run_case`).
     A pool sends the model to each worker once (a shared payload field)."""
-    from sim.sweep import Case, run_case
+    from sim.experiments.sweep import Case, run_case
 
     at = reference_at(payload["model"])
     t0 = time.perf_counter()
-    row = run_case(cell(), at, Case.from_dict(payload["case"]), should_stop=ctx.stopped)
+    c = cell(payload["model"].task)
+    row = run_case(c, at, Case.from_dict(payload["case"]), should_stop=ctx.stopped)
     return row, time.perf_counter() - t0
 
 
-def posed(pose: Any = None) -> Any:
-    """This thread's cell, reset, its jack at ``pose`` (a FixturePose; None: the default).
-    A worker's cell keeps its pose between tasks, so every task that needs one says it."""
-    from sim.fixture import FixturePose
+def posed(pose: Any = None, task: Any = None) -> Any:
+    """This thread's cell of ``task`` (None: RJ45), reset, its jack at ``pose`` (a
+    FixturePose; None: the default). A worker's cell keeps its pose between tasks, so
+    every task that needs one says it."""
+    from sim.cell.fixture import FixturePose
 
-    c = cell()
+    c = cell(task)
     pose = pose or FixturePose()
     if c.fixture_pose != pose:
         c.set_fixture_pose(pose)
@@ -164,11 +185,12 @@ def posed(pose: Any = None) -> Any:
 
 def learn(payload: dict[str, Any], ctx: TaskContext) -> dict[str, Any]:
     """Learn from ``{"demos": [Demonstration], "config": LearnConfig, "frames": each
-    demonstration's frames or None}``, then the dry run at the default jack pose;
+    demonstration's frames or None, "task": the session's Task}``, then the dry run at
+    the default jack pose in that task's cell;
     progress ``{"stage", "fraction"}``. Returns ``{"arrays", "metadata", "dry_run"}``."""
     from learning import learn as learn_model
-    from sim.forcefield import ForceField
-    from sim.generalise import reference_for_cell
+    from sim.execution.forcefield import ForceField
+    from sim.experiments.generalise import reference_for_cell
 
     def progress(stage: str, fraction: float) -> None:
         if ctx.stopped():
@@ -182,20 +204,21 @@ def learn(payload: dict[str, Any], ctx: TaskContext) -> dict[str, Any]:
         frames=payload.get("frames"),
     )
     ctx.progress({"stage": "dry_run", "fraction": 0.0})
-    c = posed(None)
+    c = posed(None, payload.get("task"))
     verdict = ForceField(c, reference_for_cell(model, c)).dry_run().summary()
     return {"arrays": model.to_arrays(), "metadata": model.metadata(), "dry_run": verdict}
 
 
 def headless_run(payload: dict[str, Any], ctx: TaskContext) -> Any:
-    """Execute ``{"learned": LearnedModel, "pose": FixturePose, "config", "disturbance"}``
-    with the jack at ``pose`` (a task-parameterised model is moved there) as fast as the
-    CPU allows; progress ``{"progress", "phase", "events": new events}``; a stop request
-    ends it with a safe stop. Returns the :class:`~sim.execution.ExecutionResult`."""
-    from sim.execution import Executor
-    from sim.generalise import reference_for_cell
+    """Execute ``{"learned": LearnedModel, "pose": FixturePose, "config", "disturbance",
+    "task": Task}`` in the task's cell with the jack at ``pose`` (a task-parameterised
+    model is moved there) as fast as the CPU allows; progress ``{"progress", "phase",
+    "events": new events}``; a stop request ends it with a safe stop. Returns the
+    :class:`~sim.execution.executor.ExecutionResult`."""
+    from sim.execution.executor import Executor
+    from sim.experiments.generalise import reference_for_cell
 
-    c = posed(payload.get("pose"))
+    c = posed(payload.get("pose"), payload.get("task"))
     ref = reference_for_cell(payload["learned"], c)
     session = Executor(c, ref, payload["config"]).start(payload["disturbance"])
     sent, last = 0, time.monotonic()
@@ -215,14 +238,14 @@ def headless_run(payload: dict[str, Any], ctx: TaskContext) -> Any:
 
 def vibration(payload: dict[str, Any], ctx: TaskContext) -> dict[str, Any]:
     """The vibration experiment (Table 1) of ``{"learned": LearnedModel, "freqs",
-    "amplitude", "trials"}`` at the default jack pose (a task-parameterised model is moved
-    there); progress: the fraction done. Returns ``{"rows", "amplitude_m", "spread",
+    "amplitude", "trials", "task"}`` at the default jack pose (a task-parameterised
+    model is moved there); progress: the fraction done. Returns ``{"rows", "amplitude_m", "spread",
     "traces"}``."""
-    from sim.experiments import vibration_experiment
-    from sim.generalise import reference_for_cell
+    from sim.experiments.generalise import reference_for_cell
+    from sim.experiments.vibration import vibration_experiment
 
     result = vibration_experiment(
-        reference_for_cell(payload["learned"], posed(None)),
+        reference_for_cell(payload["learned"], posed(None, payload.get("task"))),
         freqs=tuple(payload["freqs"]),
         amplitude=payload["amplitude"],
         trials=int(payload.get("trials", 1)),

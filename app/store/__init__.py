@@ -22,13 +22,14 @@ from app.store.errors import (
     StoreReadOnly,
     StoreUnavailable,
 )
-from app.store.sessions import SAMPLE_SESSION
+from app.store.sessions import DEFAULT_TASK, SAMPLE_SESSION
 from app.store.store import DATA_ENV, DB_NAME, DEFAULT_DATA_DIR, Recovery, Store, resolve_data_dir
 
 __all__ = [
     "DATA_ENV",
     "DB_NAME",
     "DEFAULT_DATA_DIR",
+    "DEFAULT_TASK",
     "SAMPLE_SESSION",
     "SCHEMA_VERSION",
     "AlreadyExists",

@@ -1,7 +1,7 @@
 """Recording chunks: validation on the way in, concatenation on the way out.
 
 A chunk is one slice of a recording in progress: every array of
-:data:`sim.demonstration.ARRAY_FIELDS`, with the same number of samples
+:data:`sim.teaching.demonstration.ARRAY_FIELDS`, with the same number of samples
 (at least one), finite, and times that continue strictly after the previous
 chunk. Validating each chunk as it arrives is what makes a recording that
 was cut off by a crash assemble into a valid (incomplete) demonstration.
@@ -17,7 +17,7 @@ import numpy as np
 
 from app.store._codec import decode_array, encode_array
 from app.store.errors import InvalidRecord
-from sim.demonstration import ARRAY_FIELDS
+from sim.teaching.demonstration import ARRAY_FIELDS
 
 
 class Chunk(NamedTuple):

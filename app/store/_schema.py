@@ -148,8 +148,30 @@ def _v1_to_v2(conn: sqlite3.Connection) -> None:
             conn.execute(statement)
 
 
+_V3 = """
+ALTER TABLE sessions ADD COLUMN task TEXT NOT NULL DEFAULT 'rj45';
+CREATE TABLE tasks (
+    name TEXT PRIMARY KEY,
+    spec TEXT NOT NULL,
+    created REAL NOT NULL
+);
+"""
+
+
+def _v2_to_v3(conn: sqlite3.Connection) -> None:
+    """Assembly tasks: every session names its task (existing ones the RJ45 jack, the only
+    task there was), and the tasks users define are kept (name, specification as JSON)."""
+    for statement in _V3.split(";"):
+        if statement.strip():
+            conn.execute(statement)
+
+
 #: ``MIGRATIONS[v]`` upgrades a database from version ``v`` to ``v + 1``.
-MIGRATIONS: tuple[Callable[[sqlite3.Connection], None], ...] = (_v0_to_v1, _v1_to_v2)
+MIGRATIONS: tuple[Callable[[sqlite3.Connection], None], ...] = (
+    _v0_to_v1,
+    _v1_to_v2,
+    _v2_to_v3,
+)
 
 #: The schema version this code reads and writes.
 SCHEMA_VERSION = len(MIGRATIONS)
@@ -167,6 +189,7 @@ TABLES = (
     "events",
     "sweeps",
     "sweep_cases",
+    "tasks",
 )
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import sqlite3
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from app.store._chunks import assemble, store_chunk, validate_chunk
@@ -19,8 +19,8 @@ from app.store._codec import decode_json, encode_arrays, encode_json
 from app.store._db import Database
 from app.store._rows import check_kind, check_name, now, read_blobs, require, select, write_blobs
 from app.store.errors import InvalidRecord
-from sim.demonstration import Demonstration
 from sim.errors import InvalidDemonstration
+from sim.teaching.demonstration import Demonstration
 
 STATUSES = ("recording", "complete", "incomplete")
 
@@ -47,13 +47,15 @@ def _info(row: sqlite3.Row) -> dict[str, Any]:
         "scale": meta.get("scale"),
         "seed": meta.get("seed"),
         "meta": meta.get("meta", {}),
+        # the assembly task it was recorded in (the recorder names it; before tasks: RJ45)
+        "task": str((meta.get("meta") or {}).get("task") or "rj45"),
     }
 
 
 def _check_demonstration(value: object) -> Demonstration:
     if not isinstance(value, Demonstration):
         raise InvalidRecord(
-            f"expected a sim.demonstration.Demonstration, got {type(value).__name__}"
+            f"expected a sim.teaching.demonstration.Demonstration, got {type(value).__name__}"
         )
     return value
 
@@ -117,6 +119,22 @@ class Demonstrations:
             demo_id = _insert(conn, session_id, name, "{}")
             _write_final(conn, demo_id, demo)
         return demo_id
+
+    def add_many(
+        self,
+        session_id: int,
+        demonstrations: Sequence[Demonstration],
+        names: Sequence[str | None],
+    ) -> list[int]:
+        """Store finished demonstrations in one transaction: all of them or none; their ids."""
+        demos = [_check_demonstration(d) for d in demonstrations]
+        checked = [None if n is None else check_name(n, "a demonstration name") for n in names]
+        ids = []
+        with self._db.write() as conn:
+            for demo, name in zip(demos, checked, strict=True):
+                ids.append(_insert(conn, session_id, name, "{}"))
+                _write_final(conn, ids[-1], demo)
+        return ids
 
     def info(self, demo_id: int) -> dict[str, Any]:
         with self._db.read() as conn:
@@ -194,7 +212,7 @@ class Demonstrations:
         """Store the next chunk of a recording (one transaction); returns its samples so far.
 
         Args:
-            arrays: every array of :data:`sim.demonstration.ARRAY_FIELDS`, each
+            arrays: every array of :data:`sim.teaching.demonstration.ARRAY_FIELDS`, each
                 with the same number (>= 1) of new samples, times continuing
                 strictly after the previous chunk.
         """

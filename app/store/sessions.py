@@ -11,9 +11,12 @@ from app.store.errors import AlreadyExists, NotFound
 
 #: The session that the scripted sample demonstrations and a newcomer's first run use.
 SAMPLE_SESSION = "sample"
+#: The assembly task of a session created without one (and of every session from before
+#: sessions had tasks).
+DEFAULT_TASK = "rj45"
 
 _SELECT = """
-SELECT s.id, s.name, s.created,
+SELECT s.id, s.name, s.task, s.created,
     (SELECT COUNT(*) FROM demonstrations d WHERE d.session_id = s.id) AS demonstrations,
     (SELECT COUNT(*) FROM models m WHERE m.session_id = s.id) AS models,
     (SELECT COUNT(*) FROM runs r WHERE r.session_id = s.id) AS runs
@@ -28,18 +31,21 @@ def _info(row: sqlite3.Row) -> dict[str, Any]:
 class Sessions:
     """The ``sessions`` table.
 
-    Info dicts have ``id``, ``name``, ``created`` [Unix s] and the number of
+    Info dicts have ``id``, ``name``, ``task`` (the name of its assembly task; the
+    caller checks that the task exists), ``created`` [Unix s] and the number of
     ``demonstrations``, ``models`` and ``runs`` in the session.
     """
 
     def __init__(self, db: Database) -> None:
         self._db = db
 
-    def create(self, name: str) -> int:
-        """A new session; returns its id. Raises :class:`AlreadyExists` if the name is taken."""
+    def create(self, name: str, task: str = DEFAULT_TASK) -> int:
+        """A new session of assembly task ``task``; returns its id. Raises
+        :class:`AlreadyExists` if the name is taken."""
         name = check_name(name, "a session name")
+        task = check_name(task, "a task name")
         with self._db.write() as conn:
-            return self._insert(conn, name)
+            return self._insert(conn, name, task)
 
     def ensure(self, name: str = SAMPLE_SESSION) -> int:
         """The id of the session called ``name``, created if missing (atomic)."""
@@ -66,9 +72,11 @@ class Sessions:
             return [_info(r) for r in conn.execute(_SELECT + "ORDER BY s.id").fetchall()]
 
     @staticmethod
-    def _insert(conn: sqlite3.Connection, name: str) -> int:
+    def _insert(conn: sqlite3.Connection, name: str, task: str = DEFAULT_TASK) -> int:
         try:
-            cur = conn.execute("INSERT INTO sessions (name, created) VALUES (?, ?)", (name, now()))
+            cur = conn.execute(
+                "INSERT INTO sessions (name, task, created) VALUES (?, ?, ?)", (name, task, now())
+            )
         except sqlite3.IntegrityError as exc:
             raise AlreadyExists(f"a session called {name!r} already exists") from exc
         assert cur.lastrowid is not None

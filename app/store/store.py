@@ -38,6 +38,7 @@ from app.store.models import Models, interrupt_learning
 from app.store.runs import Runs, interrupt_runs
 from app.store.sessions import Sessions
 from app.store.sweeps import Sweeps, interrupt_sweeps
+from app.store.tasks import Tasks
 
 try:
     import fcntl
@@ -153,7 +154,8 @@ class Store:
     """The studio's persistent state. Thread-safe: share one instance between threads.
 
     Open with :meth:`Store.open`; use the tables through :attr:`sessions`,
-    :attr:`demonstrations`, :attr:`models`, :attr:`runs` and :attr:`sweeps`; close with
+    :attr:`demonstrations`, :attr:`models`, :attr:`runs`, :attr:`sweeps` and
+    :attr:`tasks` (user-defined assembly tasks); close with
     :meth:`close` (or use it as a context manager). Every error is a
     :class:`~app.store.errors.StoreError`.
     """
@@ -168,6 +170,7 @@ class Store:
         self.models = Models(db)
         self.runs = Runs(db)
         self.sweeps = Sweeps(db)
+        self.tasks = Tasks(db)
         #: What the recovery at open marked (empty when read-only or nothing was left over).
         self.recovery = Recovery()
 

@@ -32,7 +32,7 @@ from app.viewer.preview import ReferencePreview
 
 log = logging.getLogger("lfd_studio.gui")
 
-__all__ = ["ARM_CHOICES", "EMBED_PATH", "Display", "is_embedded"]
+__all__ = ["ARM_CHOICES", "EMBED_PATH", "Display", "embed_seat", "is_embedded"]
 
 #: What the panel's "Arm" dropdown offers.
 ARM_CHOICES = ("auto", *ARM_MODES)
@@ -40,19 +40,32 @@ ARM_CHOICES = ("auto", *ARM_MODES)
 EMBED_PATH = "/embed"
 
 
-def is_embedded(server: viser.ViserServer, client: viser.ClientHandle) -> bool:
-    """Whether ``client`` is the studio page's embedded view: its websocket was opened
-    on :data:`EMBED_PATH` (the page passes ``?websocket=ws://host:port/embed``; viser
-    serves its websocket on any path). viser has no public accessor for the request,
-    so this reads its websocket server's live connection and answers False when that
-    is not available."""
+def _ws_path(server: viser.ViserServer, client: viser.ClientHandle) -> str:
+    """The path ``client``'s websocket was opened on ("" when not known). viser has no
+    public accessor for the request, so this reads its websocket server's live
+    connection."""
     try:
         conns = server._websock_server._live_connections  # noqa: SLF001 - see the doc
         request = conns[client.client_id].request
-        path = str(getattr(request, "path", "") or "")
+        return str(getattr(request, "path", "") or "").split("?", 1)[0].rstrip("/")
     except (AttributeError, KeyError, TypeError):
-        return False
-    return path.split("?", 1)[0].rstrip("/") == EMBED_PATH
+        return ""
+
+
+def is_embedded(server: viser.ViserServer, client: viser.ClientHandle) -> bool:
+    """Whether ``client`` is the studio page's embedded view: its websocket was opened
+    on :data:`EMBED_PATH` or below it (the page passes
+    ``?websocket=ws://host:port/embed/<seat>``; viser serves its websocket on any
+    path). False when the path is not known."""
+    path = _ws_path(server, client)
+    return path == EMBED_PATH or path.startswith(EMBED_PATH + "/")
+
+
+def embed_seat(server: viser.ViserServer, client: viser.ClientHandle) -> str | None:
+    """The seat of the page that embeds ``client`` (``/embed/<seat>``), or None."""
+    path = _ws_path(server, client)
+    seat = path[len(EMBED_PATH) + 1 :] if path.startswith(EMBED_PATH + "/") else ""
+    return seat if 0 < len(seat) <= 64 and seat.replace("-", "").isalnum() else None
 
 
 class Display:

@@ -39,7 +39,7 @@ from app.errors import Conflict, error_response
 from app.schemas import FIXTURE_XY_MM, FIXTURE_YAW_DEG, FixturePoseIn
 from app.services import fixture
 from app.services.core import Core
-from app.viewer.control import ControlLock, viewer_name
+from app.viewer.control import ControlLock
 
 log = logging.getLogger("lfd_studio.gizmo")
 
@@ -207,7 +207,7 @@ class FixtureGizmos:
         :class:`~app.errors.Conflict` when ``cid`` does not hold control."""
         if not self._control.has(cid):
             holder = self._control.holder
-            who = "nobody" if holder is None else viewer_name(holder)
+            who = holder or "nobody"
             raise Conflict(f"{who} has control: press Take control to move the jack")
         _, _, default_mouth = live_pose(self._st)
         body = FixturePoseIn.model_validate(pose_from_gizmo(position, wxyz, default_mouth))

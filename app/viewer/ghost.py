@@ -96,6 +96,16 @@ class GhostArm:
             )
             self._copies.append((b, handle))
 
+    def remove(self) -> None:
+        """Take the frames and the copies out of the scene (before the scene is rebuilt
+        for another cell; mjviser's meshes under the frames go with them)."""
+        with self._lock:
+            for frame in self._frames:
+                frame.remove()
+            for _, handle in self._copies:
+                handle.remove()
+            self._frames, self._copies = [], []
+
     def set_mode(self, mode: str, data: mujoco.MjData | None = None) -> None:
         """Show the arm ``mode`` ("solid", "ghost" or "hidden"); ``data`` places the
         copies at once (else at the next :meth:`update`).

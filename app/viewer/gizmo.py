@@ -8,7 +8,7 @@ drawn over the geometry) at the TCP. For the client holding control
   position to the current TCP target;
 * drag updates: :meth:`SimThread.move` sets
   ``target = target_at_hold + scale * (gizmo - gizmo_at_hold)`` (the haptic
-  mapping of :mod:`sim.haptic`);
+  mapping of :mod:`sim.teaching.haptic`);
 * drag end (release = clutch): :meth:`SimThread.release`; the gizmo snaps
   back to the TCP.
 
@@ -36,7 +36,7 @@ import numpy as np
 import viser
 
 from app.live import SimThread
-from app.viewer.control import ControlLock, viewer_name
+from app.viewer.control import ControlLock
 
 log = logging.getLogger("lfd_studio.gizmo")
 
@@ -197,7 +197,7 @@ class HapticGizmos:
         if not self._control.has(ev.client_id):
             self.ignored += 1
             holder = self._control.holder
-            who = "nobody" if holder is None else viewer_name(holder)
+            who = holder or "nobody"
             self._notify(
                 ev.client_id,
                 "Watching",

@@ -25,7 +25,7 @@ __all__ = [
     "unit_sphere",
 ]
 
-#: Colour of each force severity level (:data:`sim.feedback.LEVELS`).
+#: Colour of each force severity level (:data:`sim.teaching.feedback.LEVELS`).
 LEVEL_COLORS: dict[str, tuple[int, int, int]] = {
     "ok": (40, 170, 90),
     "caution": (240, 160, 0),

@@ -36,7 +36,7 @@ from app.viewer.overlay_geometry import (
     polyline_segments,
     unit_sphere,
 )
-from sim.feedback import LEVELS, ForceFeedback, force_levels
+from sim.teaching.feedback import LEVELS, ForceFeedback, force_levels
 
 __all__ = ["FORCE_M_PER_N", "PATH_OVERLAYS", "TUBE_MAX", "Overlays"]
 

@@ -26,7 +26,7 @@ from app.schemas import FIXTURE_XY_MM, FIXTURE_YAW_DEG
 from app.viewer import text as gui_text
 from app.viewer.actions import StudioActions
 from app.viewer.camera import PRESETS
-from app.viewer.control import ControlLock, viewer_name
+from app.viewer.control import ControlLock
 from app.viewer.display import ARM_CHOICES, Display
 from app.viewer.fixture_gizmo import BUSY_MODES
 
@@ -249,7 +249,7 @@ class ClientPanel:
     def _take(self) -> None:
         if not self._control.take(self.cid):
             holder = self._control.holder
-            self._say("Control is taken", f"{viewer_name(holder or 0)} holds it", "yellow")
+            self._say("Control is taken", f"{holder or 'someone'} holds it", "yellow")
 
     def _pick_session(self) -> None:
         self._actions.state.session = str(self.session.value)
@@ -260,7 +260,7 @@ class ClientPanel:
         if self._control.has(event.client_id):
             return True
         holder = self._control.holder
-        who = "nobody" if holder is None else viewer_name(holder)
+        who = holder or "nobody"
         self._say("Watching", f"{who} has control; press Take control when it is free", "yellow")
         return False
 

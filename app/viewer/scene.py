@@ -114,24 +114,18 @@ class StudioScene:
         focus: np.ndarray | None = None,
         lite: bool = False,
     ) -> None:
-        from mjviser import ViserMujocoScene
-
         self.server = server
-        self.ghost = GhostArm(server, model)  # before mjviser: its frames parent the arm
+        self.lite = lite
+        #: Held while the scene's thread pushes a frame and while :meth:`rebuild` swaps
+        #: the model, so a frame is never drawn with another cell's model.
+        self._build_lock = threading.RLock()
+        self._build(model)
         self._arm = self.ghost.mode
-        with _lite_meshes(server) if lite else contextlib.nullcontext():
-            self._scene = ViserMujocoScene(server, model, num_envs=1)
-            self._scene.camera_tracking_enabled = False
-            self._scene.site_groups_visible = [False] * 6  # sites are markers, not parts
-            # hide the site handles; mjviser's rebuild_visual_handles would also build every
-            # mesh a second time (0.3 s of a studio's start)
-            hide = getattr(self._scene, "_sync_visibilities", None)
-            (hide or self._scene.rebuild_visual_handles)()
         if lite:
             server.scene.configure_environment_map(None)
             server.scene.configure_default_lights(True, cast_shadow=False)
         self.refocus(np.zeros(3) if focus is None else focus)
-        self._data = mujoco.MjData(model)  # this thread's copy, the one mjviser reads
+        self.rebuilds = 0  # times the scene was rebuilt for another cell (:meth:`rebuild`)
         self._pending: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None
         self._cond = threading.Condition()
         self._stopping = False
@@ -143,6 +137,55 @@ class StudioScene:
         self.update_wall = Timings()  # wall time of the same, waits for the GIL included
         self._thread = threading.Thread(target=self._loop, name="lfd-scene", daemon=True)
         self._thread.start()
+
+    def _build(self, model: mujoco.MjModel) -> None:
+        from mjviser import ViserMujocoScene
+
+        server = self.server
+        self.ghost = GhostArm(server, model)  # before mjviser: its frames parent the arm
+        with _lite_meshes(server) if self.lite else contextlib.nullcontext():
+            self._scene = ViserMujocoScene(server, model, num_envs=1)
+            self._scene.camera_tracking_enabled = False
+            self._scene.site_groups_visible = [False] * 6  # sites are markers, not parts
+            # hide the site handles; mjviser's rebuild_visual_handles would also build every
+            # mesh a second time (0.3 s of a studio's start)
+            hide = getattr(self._scene, "_sync_visibilities", None)
+            (hide or self._scene.rebuild_visual_handles)()
+        self.model = model
+        self._data = mujoco.MjData(model)  # this thread's copy, the one mjviser reads
+
+    def rebuild(self, model: mujoco.MjModel, focus: np.ndarray) -> None:
+        """Show another cell (the live cell was rebuilt for another task): the old cell's
+        meshes leave the scene, ``model``'s are built (mjviser's ``ViserMujocoScene``
+        anew), the arm keeps its look, and new browsers start at the overview of the
+        mouth at ``focus`` (3,) [m]. A pending frame of the old cell is dropped; call it
+        from the thread that offers frames (the simulation thread), between offers."""
+        with self._build_lock:
+            with self._cond:
+                self._pending = None
+            self._remove()
+            with self.server.atomic():
+                self._build(model)
+            self.ghost.set_mode(self._arm, self._data)
+            self._shown = None
+            self.rebuilds += 1
+        self.refocus(focus)
+
+    def _remove(self) -> None:
+        """Take every node mjviser and the ghost added for the current model out of the
+        scene. mjviser has no public teardown: its handles are removed as its own
+        ``rebuild_visual_handles`` removes them."""
+        old = self._scene
+        handles: list[Any] = [g.handle for g in getattr(old, "_mesh_groups", [])]
+        for attr in ("_fixed_geom_handles", "_fixed_site_handles", "site_handles_by_group"):
+            handles.extend(getattr(old, attr, {}).values())
+        handles.extend(getattr(old, "_decor_handles", {}).values())
+        handles.extend(getattr(old, "_hull_fixed_handles", {}).values())
+        handles.extend(h for h, _ in getattr(old, "_hull_dynamic_handles", []))
+        for handle in handles:
+            handle.remove()
+        old.fixed_bodies_frame.remove()
+        self.ghost.remove()
 
     def refocus(self, focus: np.ndarray) -> None:
         """Start new browsers at the overview of a jack whose mouth is at ``focus`` (3,)
@@ -174,22 +217,29 @@ class StudioScene:
                     return
                 xpos, xmat, qpos, t = self._pending  # type: ignore[misc]
                 self._pending = None
-            d = self._data
-            d.xpos[:], d.xmat[:], d.qpos[:], d.time = xpos, xmat, qpos, t
-            self.frames += 1
-            t0, c0 = time.perf_counter(), time.thread_time()
-            try:
-                self.ghost.set_mode(self._arm, d)
-                if not self._moved(xpos, xmat):
-                    self.still += 1
-                    continue
-                self._scene.update_from_mjdata(d)
-                self.ghost.update(d)
-            except Exception:  # noqa: BLE001 - a view problem must not end the view
-                log.exception("scene update failed")
-            self._shown = (xpos, xmat)
-            self.update_time.add(time.thread_time() - c0)
-            self.update_wall.add(time.perf_counter() - t0)
+            with self._build_lock:
+                self._push(xpos, xmat, qpos, t)
+
+    def _push(self, xpos: np.ndarray, xmat: np.ndarray, qpos: np.ndarray, t: float) -> None:
+        """Draw one frame (the scene's thread, under the build lock)."""
+        d = self._data
+        if d.xpos.shape != xpos.shape or d.qpos.shape != qpos.shape:
+            return  # a frame of a cell no longer shown
+        d.xpos[:], d.xmat[:], d.qpos[:], d.time = xpos, xmat, qpos, t
+        self.frames += 1
+        t0, c0 = time.perf_counter(), time.thread_time()
+        try:
+            self.ghost.set_mode(self._arm, d)
+            if not self._moved(xpos, xmat):
+                self.still += 1
+                return
+            self._scene.update_from_mjdata(d)
+            self.ghost.update(d)
+        except Exception:  # noqa: BLE001 - a view problem must not end the view
+            log.exception("scene update failed")
+        self._shown = (xpos, xmat)
+        self.update_time.add(time.thread_time() - c0)
+        self.update_wall.add(time.perf_counter() - t0)
 
     def _moved(self, xpos: np.ndarray, xmat: np.ndarray) -> bool:
         """Whether a body moved by more than :data:`STILL_TOL` since the last push."""

@@ -38,13 +38,13 @@ from app.services.studio import Studio
 from app.viewer.actions import StudioActions
 from app.viewer.camera import CAMERA_DIRECTION
 from app.viewer.control import ControlLock
-from app.viewer.display import Display, is_embedded
+from app.viewer.display import Display, embed_seat, is_embedded
 from app.viewer.fixture_gizmo import FixtureGizmos
 from app.viewer.gizmo import HapticGizmos
 from app.viewer.overlays import Overlays
 from app.viewer.panel import ClientPanel
 from app.viewer.preview import ReferencePreview, plug_mesh
-from sim.feedback import FeedbackThresholds
+from sim.teaching.feedback import FeedbackThresholds
 
 log = logging.getLogger("lfd_studio.gui")
 # A redraw racing a browser's disconnect queues to a closed connection; viser drops it.
@@ -77,7 +77,7 @@ class StudioGui:
     def __init__(self, st: Studio) -> None:
         server: viser.ViserServer = st.viser_server
         self.st, self.server = st, server
-        self.control = ControlLock()
+        self.control = ControlLock(st.lease)
         self.overlays = Overlays(server, force_offset=force_offset())
         self.gizmos = HapticGizmos(st.sim, self.control, self.notify)
         self.jack_gizmos = FixtureGizmos(st, self.control, self.notify)
@@ -107,6 +107,7 @@ class StudioGui:
 
     def _connect(self, client: viser.ClientHandle) -> None:
         cid = client.client_id
+        self.control.seat(cid, embed_seat(self.server, client))  # the page's own seat
         self.control.take(cid)  # the first browser drives while nobody else does
         if is_embedded(self.server, client):  # the page's view: the 3-D view first
             client.gui.main_panel.minimize()
@@ -126,7 +127,7 @@ class StudioGui:
         self._panels.pop(cid, None)
         self.gizmos.detach(cid)
         self.jack_gizmos.detach(cid)
-        self.control.release(cid)
+        self.control.forget(cid)
 
     def notify(self, client_id: int, title: str, body: str, color: str = "blue") -> None:
         """A notification in one browser (closes itself after 10 s)."""

@@ -30,10 +30,11 @@ export function hasToken() {
 /**
  * Call the API and return the decoded JSON (null for 204).
  * @param {string} path e.g. "/api/demos?session=sample"
- * @param {{method?: string, json?: any, body?: BodyInit, type?: string, signal?: AbortSignal}} [opts]
+ * @param {{method?: string, json?: any, body?: BodyInit, type?: string, signal?: AbortSignal,
+ *          headers?: Record<string, string>}} [opts]
  */
 export async function api(path, opts = {}) {
-  const init = { method: opts.method || "GET", headers: {}, signal: opts.signal };
+  const init = { method: opts.method || "GET", headers: { ...(opts.headers || {}) }, signal: opts.signal };
   if (opts.json !== undefined) {
     init.method = opts.method || "POST";
     init.headers["Content-Type"] = "application/json";

@@ -11,6 +11,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import signal
@@ -217,16 +218,23 @@ def make_client(app: Any, **kwargs: Any) -> Any:
     return TestClient(app, **kwargs)
 
 
-@pytest.fixture(scope="session")
-def inproc(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Any, Any]]:
-    """``(client, studio)`` of one in-process app for the whole session (sample off)."""
+@contextlib.contextmanager
+def app_in_process(data: Path) -> Iterator[tuple[Any, Any]]:
+    """``(client, studio)`` of an in-process app on the data folder ``data`` (sample off,
+    free ports)."""
     from app.server import create_app
     from app.settings import Settings
 
-    data = tmp_path_factory.mktemp("inproc")
     app = create_app(Settings(data_dir=data, port=0, viser_port=0, sample=False))
     with make_client(app, raise_server_exceptions=False) as client:
         yield client, app.state.studio
+
+
+@pytest.fixture(scope="session")
+def inproc(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Any, Any]]:
+    """``(client, studio)`` of one in-process app for the whole session (sample off)."""
+    with app_in_process(tmp_path_factory.mktemp("inproc")) as pair:
+        yield pair
 
 
 @pytest.fixture(scope="session")
@@ -235,3 +243,18 @@ def trained(inproc: tuple[Any, Any]) -> dict[str, Any]:
     client, _ = inproc
     demo_ids, model_id = small_model(client, seed=10)
     return {"demo_ids": demo_ids, "model_id": model_id}
+
+
+@pytest.fixture
+def store(tmp_path: Path) -> Iterator[Any]:
+    """A store on a fresh data folder (``tmp_path / "data"``)."""
+    from app.store import Store
+
+    with Store.open(tmp_path / "data") as s:
+        yield s
+
+
+@pytest.fixture
+def session(store: Any) -> int:
+    """The store's default session."""
+    return store.sessions.ensure()

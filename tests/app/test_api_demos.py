@@ -13,7 +13,7 @@ import json
 import numpy as np
 import pytest
 
-from sim.demonstration import ARRAY_FIELDS, Demonstration
+from sim.teaching.demonstration import ARRAY_FIELDS, Demonstration
 
 TYPES = {"json": "application/json", "csv": "text/csv", "npz": "application/octet-stream"}
 
@@ -70,7 +70,7 @@ def test_csv_layout(inproc, trained):
 def test_import_the_npz_of_demo_synth(inproc, tmp_path):
     """A file written by `lfd-studio demo synth` (Demonstration.save) imports as it is."""
     from sim import Cell
-    from sim.demonstrator import synthesize
+    from sim.teaching.demonstrator import synthesize
 
     client, _ = inproc
     demo = synthesize(Cell(), seed=21)

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from app.live.fixture import rest_time, steps_until
-from sim.disturbance import Disturbance
+from sim.cell.disturbance import Disturbance
 from tests.app.conftest import wait_for, wait_run
 
 #: Not the paper's frequencies: the stop must hold for any vibration the cell makes.

@@ -246,7 +246,7 @@ def test_serve_refuses_a_store_it_cannot_use_in_one_line(tmp_path):
 
 
 def _demo_npz(samples: int) -> bytes:
-    from sim.demonstration import ARRAY_FIELDS
+    from sim.teaching.demonstration import ARRAY_FIELDS
 
     arrays: dict[str, np.ndarray] = {
         name: np.zeros((samples, *tail)) for name, tail in ARRAY_FIELDS.items()

@@ -19,7 +19,7 @@ import pytest
 
 from app import limits
 from app.services import demo_formats
-from sim.demonstration import ARRAY_FIELDS
+from sim.teaching.demonstration import ARRAY_FIELDS
 from tests.app.conftest import wait_for
 
 JSON = {"content-type": "application/json"}

@@ -12,8 +12,8 @@ import pytest
 
 from app.live import SimThread
 from app.live.sleep import STILL_QVEL, STILL_TICKS, SleepGate
-from sim.cell import Cell
-from sim.disturbance import Disturbance
+from sim.cell.core import Cell
+from sim.cell.disturbance import Disturbance
 from tests.app.conftest import wait_for
 
 

@@ -16,7 +16,7 @@ from app.services.sweep_backends import run_cases
 from app.services.sweep_run import CaseDone, SweepRun
 from app.services.worker_tasks import sweep_model
 from app.services.workers import WorkerPool
-from sim.sweep import SweepDesign
+from sim.experiments.sweep import SweepDesign
 from tests.app.conftest import kill_busy
 
 #: 3 amplitudes x 2 frequencies x 2 controllers x 2 seeds = 24 cases, from the jack's mouth.

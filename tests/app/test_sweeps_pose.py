@@ -17,10 +17,10 @@ from app.services.sweep_run import SweepRun
 from app.services.worker_main import TaskContext
 from learning import LearnedModel, learn
 from sim import Disturbance, FixturePose
-from sim.demonstrator import synthesize_many
-from sim.execution import ExecutionConfig
-from sim.generalise import demo_situations
-from sim.sweep import SweepDesign
+from sim.execution.executor import ExecutionConfig
+from sim.experiments.generalise import demo_situations
+from sim.experiments.sweep import SweepDesign
+from sim.teaching.demonstrator import synthesize_many
 
 #: Taught along Y, within +-30 mm of the default pose; swept at both ends and the middle.
 TAUGHT_Y_MM = (-30.0, -10.0, 10.0, 30.0)

@@ -18,7 +18,7 @@ import pytest
 from app.services.sweep_backends import run_cases
 from app.services.sweep_run import CaseDone, SweepRun
 from app.services.worker_tasks import sweep_model
-from sim.sweep import SweepDesign
+from sim.experiments.sweep import SweepDesign
 from tests.app.conftest import kill_busy
 
 ray = pytest.importorskip("ray", reason="the ray extra is not installed")

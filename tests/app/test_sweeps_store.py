@@ -18,7 +18,7 @@ def test_a_version_1_store_opens_and_gains_the_sweeps_tables(tmp_path: Path) -> 
         conn.execute("PRAGMA user_version = 1")
         conn.execute("INSERT INTO sessions (name, created) VALUES ('old', 1.0)")
     with Store.open(tmp_path) as store:
-        assert store.schema_version == SCHEMA_VERSION == 2
+        assert store.schema_version == SCHEMA_VERSION == 3
         assert [s["name"] for s in store.sessions.list()] == ["old"]
         assert store.counts()["sweeps"] == 0 and store.counts()["sweep_cases"] == 0
 

@@ -1,7 +1,9 @@
 """The architecture holds: no import cycle, and imports point one way.
 
 ``learning`` imports nothing of ours; ``sim`` imports ``learning`` at most;
-inside ``app`` the settings import nothing of ours, the services never import a
+inside ``sim`` the rooms import one way (``cell`` <- ``control`` <- {``teaching``,
+``evaluation``} <- ``execution`` <- ``experiments``, all may import ``sim.errors``); inside
+``app`` the settings import nothing of ours, the services never import a
 front door (``app.api``, ``app.viewer``, ``app.commands``), and the front doors
 never import each other.
 """
@@ -17,6 +19,21 @@ from tests.arch.imports import cycles, import_graph
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("app", "sim", "learning")
 FRONT_DOORS = ("app.api", "app.viewer", "app.commands")
+#: The rooms of ``sim`` in import order: each may import those before it, never one after
+#: it; teaching and evaluation stand side by side (neither imports the other).
+SIM_ROOMS = ("cell", "control", ("teaching", "evaluation"), "execution", "experiments")
+
+
+def _sim_room_pairs() -> list[tuple[str, str]]:
+    levels = [r if isinstance(r, tuple) else (r,) for r in SIM_ROOMS]
+    pairs = []
+    for i, level in enumerate(levels):
+        later = [room for lv in levels[i + 1 :] for room in lv]
+        for src in level:
+            pairs += [(f"sim.{src}", f"sim.{dst}") for dst in later]
+            pairs += [(f"sim.{src}", f"sim.{dst}") for dst in level if dst != src]
+    pairs += [("sim.errors", "sim")]
+    return pairs
 
 
 @pytest.fixture(scope="module")
@@ -64,6 +81,7 @@ def test_the_checker_finds_a_cycle(tmp_path):
         ("learning", "sim"),
         ("learning", "app"),
         ("sim", "app"),
+        *_sim_room_pairs(),
         ("app.settings", "app"),
         *[("app.services", door) for door in FRONT_DOORS],
         *[("app.live", door) for door in FRONT_DOORS],
@@ -73,8 +91,8 @@ def test_the_checker_finds_a_cycle(tmp_path):
 )
 def test_imports_point_one_way(graph, src, dst):
     edges = _edges(graph, src, dst)
-    if src == "app.settings":
-        edges = [e for e in edges if not e.endswith("-> app.settings")]
+    if src in ("app.settings", "sim.errors"):
+        edges = [e for e in edges if not e.endswith(f"-> {src}")]
     assert edges == [], f"{src} must not import {dst}"
 
 

@@ -215,6 +215,18 @@ def without_viewer(page: Any, studio: Studio) -> None:
     page.route(studio.viser_url.rstrip("/") + "/**", lambda route: route.abort())
 
 
+def open_studio_page(new_page: Any, studio: Studio) -> tuple[Any, list[str]]:
+    """A new tab on the studio page without its 3-D view (:func:`without_viewer`), ready,
+    and the list its page errors are collected into."""
+    page = new_page()
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    without_viewer(page, studio)
+    page.goto(studio.url + "/", wait_until="domcontentloaded")
+    page.wait_for_selector("body[data-ready='1']")
+    return page, errors
+
+
 def shot(page: Any, folder: Path, name: str) -> Path:
     """Save a full-page screenshot as a test artefact and print its path."""
     path = folder / f"{name}.png"

@@ -137,8 +137,9 @@ def test_embedded_viewer_renders_the_cell(
 ) -> None:
     page, errors = _open(new_page, studio, viewer=True)
     frame = page.locator("#viewer")
-    src = frame.get_attribute("src")  # the viewer, its websocket on /embed (panel collapsed)
-    assert src.startswith(studio.viser_url.rstrip("/")) and src.endswith("/embed"), src
+    src = frame.get_attribute("src")  # the viewer, its websocket on /embed/<the page's seat>
+    seat = page.evaluate("window.lfdTeach.seat")
+    assert src.startswith(studio.viser_url.rstrip("/")) and src.endswith(f"/embed/{seat}"), src
     box = frame.bounding_box()
     assert box is not None and box["width"] >= 0.55 * 1400 and box["height"] >= 700, box
     page.frame_locator("#viewer").locator("canvas").first.wait_for(timeout=90_000)

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from app.viewer.camera import preset
-from tests.e2e.conftest import Studio, shot, without_viewer
+from tests.e2e.conftest import Studio, open_studio_page, shot
 from tests.e2e.test_viewer import _open as _open_viewer
 from tests.e2e.test_viewer import _select, _wait_text
 
@@ -66,14 +66,9 @@ def test_the_jack_moves_from_the_page_and_a_model_taught_around_it_inserts_there
 
 
 def _page_part(studio: Studio, new_page: Callable[..., Any], artifacts: Path) -> None:
-    page = new_page()
-    errors: list[str] = []
-    page.on("pageerror", lambda exc: errors.append(str(exc)))
     # the 3-D view is checked in its own tab below: here its software-WebGL rendering
     # would only take the CPU the studio's synthesis, learning and run need
-    without_viewer(page, studio)
-    page.goto(studio.url + "/", wait_until="domcontentloaded")
-    page.wait_for_selector("body[data-ready='1']")
+    page, errors = open_studio_page(new_page, studio)
     assert page.locator("#fixture-pose").inner_text() == "jack: default pose"
     rng = page.locator("#pose-range").inner_text()
     assert "±60 mm" in rng and "±30°" in rng, rng

@@ -30,7 +30,7 @@ _PHASES = (2.0, 1.2, 0.5, 1.5, 0.8)
 
 @dataclass(frozen=True)
 class Demo:
-    """Duck-typed like ``sim.demonstration.Demonstration`` (t, position, force)."""
+    """Duck-typed like ``sim.teaching.demonstration.Demonstration`` (t, position, force)."""
 
     t: np.ndarray
     position: np.ndarray

@@ -30,7 +30,7 @@ _PHASES = (1.5, 1.0, 1.0, 0.4, 1.2, 0.6)
 
 @dataclass(frozen=True)
 class TPDemo:
-    """Duck-typed like ``sim.demonstration.Demonstration``, plus its frames."""
+    """Duck-typed like ``sim.teaching.demonstration.Demonstration``, plus its frames."""
 
     t: np.ndarray
     position: np.ndarray

@@ -60,7 +60,7 @@ def test_missing_and_corrupt_files(model: LearnedModel, tmp_path: Path) -> None:
 def test_learn_command_writes_a_loadable_model(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    demonstration = pytest.importorskip("sim.demonstration")
+    demonstration = pytest.importorskip("sim.teaching.demonstration")
     from app.commands import learn as learn_cmd
 
     folder = tmp_path / "demos"

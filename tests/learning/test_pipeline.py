@@ -97,7 +97,7 @@ def test_round_trip_through_arrays(learned: Learned) -> None:
 
 
 def test_accepts_sim_demonstrations_and_different_rates() -> None:
-    sim_demo = pytest.importorskip("sim.demonstration")
+    sim_demo = pytest.importorskip("sim.teaching.demonstration")
     out = []
     for d in insertion_demos(3, seed=5, rates=(50.0, 400.0, 125.0)):
         n = len(d.t)

@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim import InvalidParameter
-from sim._swing_kernel import R0, N
-from sim.admittance import Admittance, AdmittanceConfig
-from sim.evaluation import EvaluationConfig, ForceStateEvaluator
+from sim import CellGeometry, InvalidParameter
+from sim.control.admittance import Admittance, AdmittanceConfig
+from sim.evaluation.config import EvaluationConfig
+from sim.evaluation.evaluator import ForceStateEvaluator
 
 
 def test_step_force_error_matches_the_closed_form_of_the_discrete_law() -> None:
@@ -89,7 +89,7 @@ def test_bad_evaluation_parameters_are_refused(kwargs, match) -> None:
 
 def test_evaluator_classifies_synthetic_swings_and_offsets() -> None:
     """A 1 Hz force swing through the band is vibration; a lasting offset is translation."""
-    dt, cfg = 0.001, EvaluationConfig()
+    dt, cfg = 0.001, EvaluationConfig().resolved(CellGeometry().clearance)
     zero = np.zeros(3)
     for kind in ("vibration", "translation", "none"):
         ev = ForceStateEvaluator(cfg, dt)
@@ -117,7 +117,7 @@ def test_each_confirmed_extreme_keeps_its_rise_from_the_crossing_before_it(freq)
     """A centred swing crosses the reference on its way back just as its extreme is
     confirmed (half the swing back): the extreme's rise is still timed from the
     crossing before it, a quarter period (it read about zero or below)."""
-    dt, cfg = 0.001, EvaluationConfig()
+    dt, cfg = 0.001, EvaluationConfig().resolved(CellGeometry().clearance)
     ev = ForceStateEvaluator(cfg, dt)
     zero, rises, seen = np.zeros(3), [], 0.0
     for k in range(int(3.0 / freq / dt)):
@@ -126,9 +126,9 @@ def test_each_confirmed_extreme_keeps_its_rise_from_the_crossing_before_it(freq)
         ev.fold(np.array([0.0, 0.001 * np.sin(2 * np.pi * freq * t), 0.0]), zero, t)
         if k % 10 == 9:
             ev.assess(t, zero, zero, zero)
-            if ev._swing[1, N] > seen:  # noqa: SLF001
-                seen = ev._swing[1, N]  # noqa: SLF001
-                rises.append(float(ev._swing[1, R0]))  # noqa: SLF001
+            if ev.swing.n_confirmed[1] > seen:
+                seen = ev.swing.n_confirmed[1]
+                rises.append(float(ev.swing.rise[1, 0]))
     assert len(rises) >= 4
     assert np.allclose(rises, 0.25 / freq, atol=0.02), rises
 
@@ -139,9 +139,9 @@ def test_the_contact_fit_bounds_a_wall_dragged_swing_and_stops_at_the_latch() ->
     within 0.1 mm of the amplitude (above it by at most the grid's 3 % step in
     frequency allows). After the latch (``reseat``) the fit is off, its
     arrays cleared where the control loop writes them."""
-    dt, cfg = 0.001, EvaluationConfig()
+    dt, cfg = 0.001, EvaluationConfig().resolved(CellGeometry().clearance)
     ev = ForceStateEvaluator(cfg, dt)
-    walls, zero = ev.fit.contacts, np.zeros(3)
+    walls, zero = ev.fit.state.walls, np.zeros(3)
     amp, freq, gap = 1.2e-3, 3.0, 0.1e-3
 
     def feed(t0: float, seconds: float) -> list[tuple[float, float]]:
@@ -155,12 +155,12 @@ def test_the_contact_fit_bounds_a_wall_dragged_swing_and_stops_at_the_latch() ->
             ev.fold(np.array([0.0, y, 0.0]), zero, t)
             if k % 10 == 9:
                 ev.assess(t, zero, zero, zero)
-                lows.append((float(ev.fit.lower[1]), float(ev.fit.frequency[1])))
+                lows.append((float(ev.fit.out.amplitude_floor[1]), float(ev.fit.out.frequency[1])))
         return lows
 
     low, fitted = max(feed(0.0, 1.0))
     assert amp - 0.1e-3 < low <= amp + 0.01e-3, low
     assert fitted == pytest.approx(freq, rel=0.05)
     ev.reseat(zero)
-    assert ev.fit.contacts is walls and not walls.any()
+    assert ev.fit.state.walls is walls and not walls.any()
     assert max(feed(1.0, 0.5)) == (0.0, 0.0)

@@ -13,12 +13,12 @@ import pytest
 
 from app.cli import main as cli
 from sim import Cell, Demonstration, FixturePose, InvalidDemonstration
-from sim.demonstration import ARRAY_FIELDS
-from sim.demonstrator import synthesize, synthesize_many
-from sim.fixture import aligned_rotation
-from sim.haptic import HapticMapping
-from sim.kinematics import R_DOWN, orientation_error
-from sim.recorder import Recorder
+from sim.cell.fixture import aligned_rotation
+from sim.cell.kinematics import R_DOWN, orientation_error
+from sim.teaching.demonstration import ARRAY_FIELDS
+from sim.teaching.demonstrator import synthesize, synthesize_many
+from sim.teaching.haptic import HapticMapping
+from sim.teaching.recorder import Recorder
 
 POSES = [FixturePose.from_mm_deg(40.0, -30.0, 25.0), FixturePose.from_mm_deg(-50.0, 45.0, -30.0)]
 

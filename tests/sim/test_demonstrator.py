@@ -11,7 +11,7 @@ from scipy.signal import savgol_filter, welch
 
 from app.cli import main as cli
 from sim import Cell, Demonstration, InvalidParameter
-from sim.demonstrator import DemonstratorConfig, synthesize, synthesize_many
+from sim.teaching.demonstrator import DemonstratorConfig, synthesize, synthesize_many
 
 SEEDS = range(6)
 

@@ -14,14 +14,20 @@ import numpy as np
 import pytest
 
 from sim import Cell, Disturbance
-from sim.evaluation import EvaluationConfig
-from sim.execution import ExecutionConfig, Executor
+from sim.cell.geometry import CellGeometry
+from sim.evaluation.evaluator import EvaluationConfig
+from sim.execution.executor import ExecutionConfig, Executor
 
 
 def _executor(reference, onset_phase: float | None = None) -> Executor:
     """An executor on a fresh cell; ``onset_phase``: the vibration's phase when the plug
     engages (the slide starts early, before the plug arrives)."""
     return Executor(Cell(), reference, ExecutionConfig(onset_phase=onset_phase))
+
+
+def _resolved() -> EvaluationConfig:
+    """The default evaluation for the RJ45 cell: the band is the play, 0.4 mm."""
+    return EvaluationConfig().resolved(CellGeometry().clearance)
 
 
 def _run(reference, disturbance):
@@ -32,8 +38,8 @@ def _run(reference, disturbance):
 def _taught_from(seed: int):
     """The reference learned from six scripted demonstrations of another ``seed``."""
     from learning import learn
-    from sim.demonstrator import synthesize_many
-    from sim.reference import Reference
+    from sim.control.reference import Reference
+    from sim.teaching.demonstrator import synthesize_many
 
     return Reference.from_model(learn(synthesize_many(6, seed=seed)))
 
@@ -103,6 +109,10 @@ def test_15mm_vibration_stops_within_a_period_before_the_latch(reference, freq):
     assert kinds.index("stop") < kinds.index("hold") < kinds.index("backed_off")
     stop = next(e for e in res.record.events if e["kind"] == "stop")
     assert "vibration amplitude" in stop["reason"] and "along y" in stop["reason"]
+    # the summary reports what the stop judged (a stopped run is not "no vibration")
+    assert s["stop_kind"] == "amplitude"
+    assert float(s["stop_amplitude_m"]) > _resolved().amplitude_threshold
+    assert float(s["amplitude_max_m"]) >= float(s["stop_amplitude_m"])
 
 
 @pytest.mark.parametrize("freq", [0.25, 3.0, 5.0])
@@ -110,14 +120,14 @@ def test_1mm_vibration_never_stops(reference, freq):
     res = _run(reference, Disturbance(kind="vibration", amplitude=0.001, frequency=freq))
     assert res.outcome == "success", res.record.events
     assert res.summary["classification"] == "vibration"
-    assert res.record.amplitude.max() <= EvaluationConfig().amplitude_threshold
+    assert res.record.amplitude.max() <= _resolved().amplitude_threshold
 
 
 @pytest.mark.parametrize("freq", [0.25, 3.0, 5.0])
-def test_12mm_vibration_stops_within_one_period(reference, freq):
-    """1.2 mm, the top of the resolution band: a stop within one period of the moment
-    the vibration reaches the plug, before the latch engages."""
-    res = _run(reference, Disturbance(kind="vibration", amplitude=0.0012, frequency=freq))
+def test_14mm_vibration_stops_within_one_period(reference, freq):
+    """1.4 mm, the top of the resolution band (the limit plus the play): a stop within
+    one period of the moment the vibration reaches the plug, before the latch engages."""
+    res = _run(reference, Disturbance(kind="vibration", amplitude=0.0014, frequency=freq))
     s: dict[str, Any] = dict(res.summary)
     assert res.outcome == "stopped", res.record.events
     reached = max(float(s["onset_s"]), float(s["engaged_s"]))
@@ -126,13 +136,13 @@ def test_12mm_vibration_stops_within_one_period(reference, freq):
 
 
 @pytest.mark.parametrize(("freq", "phase"), [(0.2, 2.66), (0.25, 4.49)])
-def test_slow_12mm_vibration_met_at_a_displaced_jack_stops_before_the_latch(reference, freq, phase):
+def test_slow_14mm_vibration_met_at_a_displaced_jack_stops_before_the_latch(reference, freq, phase):
     """The slide started before the plug arrived: the plug enters a jack displaced by
-    about 1 mm, so its first extreme is short of the jack's by the clearance and a half
-    swing reads 1.04-1.07 mm. The next extreme, measured from the reference while the
+    about 1 mm, so its first extreme is short of the jack's by the clearance and its
+    half swing reads low. The next extreme, measured from the reference while the
     slow motion rises, is the jack's: the run stops before the latch engages."""
     res = _executor(reference, phase).run(
-        Disturbance(kind="vibration", amplitude=0.0012, frequency=freq)
+        Disturbance(kind="vibration", amplitude=0.0014, frequency=freq)
     )
     s: dict[str, Any] = dict(res.summary)
     assert res.outcome == "stopped", res.record.events
@@ -140,15 +150,15 @@ def test_slow_12mm_vibration_met_at_a_displaced_jack_stops_before_the_latch(refe
 
 
 @pytest.mark.parametrize(("freq", "phase"), [(1.0, 3.21), (1.5, 1.0)])
-def test_12mm_vibration_met_near_the_mouth_stops_within_a_period_and_1mm_does_not(
+def test_14mm_vibration_met_near_the_mouth_stops_within_a_period_and_1mm_does_not(
     reference, freq, phase
 ):
     """The slide started before the plug arrived; its first extremes in the jack, near
-    the mouth, lag the jack's by 0.25 mm, so a half swing reads 1.05 mm for 1.2 mm.
-    Deeper the plug follows the jack to within 0.08 mm: the extremes measured from the
-    reference stop 1.2 mm within a period of engagement, and never 1.0 mm."""
+    the mouth, lag the jack's by about 0.25 mm, so a half swing reads low. Deeper the
+    plug follows the jack to within 0.08 mm: the extremes measured from the reference
+    stop 1.4 mm within a period of engagement, and never 1.0 mm."""
     ex = _executor(reference, phase)
-    res = ex.run(Disturbance(kind="vibration", amplitude=0.0012, frequency=freq))
+    res = ex.run(Disturbance(kind="vibration", amplitude=0.0014, frequency=freq))
     s: dict[str, Any] = dict(res.summary)
     assert res.outcome == "stopped", res.record.events
     reached = max(float(s["onset_s"]), float(s["engaged_s"]))
@@ -159,16 +169,15 @@ def test_12mm_vibration_met_near_the_mouth_stops_within_a_period_and_1mm_does_no
 
 
 @pytest.mark.parametrize("phase", [1.0, 2.0])
-def test_12mm_vibration_dragged_by_the_walls_stops_within_a_period_and_1mm_does_not(
+def test_14mm_vibration_dragged_by_the_walls_stops_within_a_period_and_1mm_does_not(
     reference, phase
 ):
     """At 1.75 Hz the plug is dragged by one wall, then the other, too fast to follow
     the jack: its half swing falls short of the jack's by up to the play. The contact
     fit's second band (1.3-2.6 Hz, points above 1 N) bounds the amplitude from the walls'
-    contacts: 1.2 mm stops within a period of engagement (1.07-1.26 periods with the
-    first band alone), 1.0 mm never."""
+    contacts: 1.4 mm stops within a period of engagement, 1.0 mm never."""
     ex = _executor(reference, phase)
-    res = ex.run(Disturbance(kind="vibration", amplitude=0.0012, frequency=1.75))
+    res = ex.run(Disturbance(kind="vibration", amplitude=0.0014, frequency=1.75))
     s: dict[str, Any] = dict(res.summary)
     assert res.outcome == "stopped", res.record.events
     reached = max(float(s["onset_s"]), float(s["engaged_s"]))
@@ -218,9 +227,10 @@ def test_two_sided_motion_stays_vibration_across_the_latch():
 
 
 def test_stop_after_the_latch_is_reported_too_late(reference):
-    cfg = EvaluationConfig()
-    assert cfg.amplitude_threshold == pytest.approx(0.0011)
-    res = _run(reference, Disturbance(kind="vibration", amplitude=0.0012, frequency=0.2))
+    cfg = _resolved()
+    assert cfg.amplitude_band == pytest.approx(2.0 * CellGeometry().clearance)
+    assert cfg.amplitude_threshold == pytest.approx(0.0012)
+    res = _run(reference, Disturbance(kind="vibration", amplitude=0.0014, frequency=0.2))
     s: dict[str, Any] = dict(res.summary)
     # either stopped before the latch, or the report says it came too late
     assert res.outcome == "stopped"

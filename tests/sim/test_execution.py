@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from sim import Cell, Disturbance, InvalidParameter, UnsafeReference
-from sim.execution import ExecutionConfig, Executor
-from sim.experiments import vibration_experiment
-from sim.forcefield import ForceField
-from sim.reference import Reference
+from sim.control.reference import Reference
+from sim.execution.executor import ExecutionConfig, Executor
+from sim.execution.forcefield import ForceField
+from sim.experiments.vibration import vibration_experiment
 
 
 @pytest.fixture(scope="module")

@@ -19,9 +19,9 @@ from sim import (
     Reference,
     straight_insertion,
 )
-from sim.fixture import aligned_rotation, random_fixture_poses, yaw_matrix
-from sim.forcefield import ForceField
-from sim.kinematics import R_DOWN, orientation_error
+from sim.cell.fixture import aligned_rotation, random_fixture_poses, yaw_matrix
+from sim.cell.kinematics import R_DOWN, orientation_error
+from sim.execution.forcefield import ForceField
 
 
 @pytest.fixture(scope="module")

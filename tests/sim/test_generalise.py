@@ -18,8 +18,9 @@ import pytest
 from learning import Frame as TaskFrame
 from learning import LearnedModel, learn
 from sim import Cell, Demonstration, Disturbance, FixturePose, InvalidParameter
-from sim.execution import ExecutionConfig, Executor
-from sim.generalise import (
+from sim.control.reference import Reference
+from sim.execution.executor import ExecutionConfig, Executor
+from sim.experiments.generalise import (
     demo_situations,
     is_inside,
     new_poses,
@@ -28,8 +29,11 @@ from sim.generalise import (
     taught_poses,
     varying_frames,
 )
-from sim.generalise_experiment import GeneraliseConfig, generalise_experiment, teach_and_learn
-from sim.reference import Reference
+from sim.experiments.generalise_experiment import (
+    GeneraliseConfig,
+    generalise_experiment,
+    teach_and_learn,
+)
 
 CONFIG = GeneraliseConfig()  # 6 demonstrations at 3 poses over +-30 mm, +-15 deg; 10 + 10 new
 #: A pose inside the taught range that was not taught, moved and yawed.
@@ -132,15 +136,15 @@ def test_vibration_at_a_moved_yawed_jack_1mm_succeeds_and_2mm_stops_safely(taugh
 
 
 def test_a_vibration_along_a_yawed_slide_is_judged_along_the_slide(taught):
-    """At yaw 30 deg a 1.2 mm vibration of the slide is 1.04 mm along base y: judged per
-    base axis it ran to the latch. The evaluation turns with the jack: 1.2 mm stops
-    within one period, 1.0 mm does not."""
+    """At yaw 30 deg a 1.4 mm vibration of the slide is 1.21 mm along base y: judged per
+    base axis it would sit in the band. The evaluation turns with the jack: 1.4 mm
+    stops within one period, 1.0 mm does not."""
     _, models = taught
     cell = Cell()
     cell.set_fixture_pose(FixturePose.from_mm_deg(0.0, 0.0, 30.0))
     ref = reference_for_cell(models["tp"], cell)
     ex = Executor(cell, ref, ExecutionConfig())
-    bad = ex.run(Disturbance(kind="vibration", amplitude=0.0012, frequency=1.0))
+    bad = ex.run(Disturbance(kind="vibration", amplitude=0.0014, frequency=1.0))
     s = bad.summary
     assert bad.outcome == "stopped", s["events"]
     assert float(s["stop_s"]) - float(s["engaged_s"]) <= 1.0  # type: ignore[arg-type]

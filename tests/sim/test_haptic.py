@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from sim import Cell, InvalidParameter
-from sim.feedback import FeedbackThresholds, force_feedback, force_level, force_levels
-from sim.fixture import yaw_matrix
-from sim.haptic import SCALE_RANGE, HandleNotHeld, HapticConfig, HapticMapping
-from sim.kinematics import R_DOWN
+from sim.cell.fixture import yaw_matrix
+from sim.cell.kinematics import R_DOWN
+from sim.teaching.feedback import FeedbackThresholds, force_feedback, force_level, force_levels
+from sim.teaching.haptic import SCALE_RANGE, HandleNotHeld, HapticConfig, HapticMapping
 
 
 @pytest.fixture(scope="module")

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from sim import Cell, Demonstration, InvalidParameter, RecorderError
-from sim.demonstration import ARRAY_FIELDS
-from sim.demonstrator import ScriptedDemonstrator
-from sim.haptic import HapticMapping
-from sim.recorder import Recorder, RecorderConfig
+from sim.teaching.demonstration import ARRAY_FIELDS
+from sim.teaching.demonstrator import ScriptedDemonstrator
+from sim.teaching.haptic import HapticMapping
+from sim.teaching.recorder import Recorder, RecorderConfig
 
 
 @pytest.fixture(scope="module")

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from sim import Cell, InvalidParameter
-from sim.sweep import MAX_CASES, SweepDesign, run_case
-from sim.sweep_axes import AXES
+from sim.experiments.sweep import MAX_CASES, SweepDesign, run_case
+from sim.experiments.sweep_axes import AXES
 
 
 def test_grid_enumerates_every_combination_row_major():
