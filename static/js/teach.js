@@ -68,6 +68,7 @@ export class Teacher {
     this.busy = false;
     this.ops = [];
     this.last = performance.now();
+    this.heldMove = [0, 0, 0]; // the engaged device's deflection at the last pass
     this.lastSent = 0;
     this.lastPoll = 0;
     this.sentStamp = 0;
@@ -111,9 +112,17 @@ export class Teacher {
     if (active && this.engagedBy === null) this.engage(active.kind);
     else if (!active && this.engagedBy !== null) this.disengage();
     if (active && this.engagedBy !== null) { // from the engagement on (the grab anchors there)
+      // a deflection that changed within this pass (its stamp) counts from that moment:
+      // the one held before it until then, the new one after (a late pass neither
+      // credits a new deflection with the time before it nor drops the old one's)
+      const changed = active.stamp > now - 1000 * dt && active.stamp <= now;
+      const after = changed ? (now - active.stamp) / 1000 : dt;
       const v = this.speed;
-      for (let i = 0; i < 3; i++) this.handle[i] += v * active.move[i] * dt;
-    }
+      for (let i = 0; i < 3; i++) {
+        this.handle[i] += v * (active.move[i] * after + this.heldMove[i] * (dt - after));
+      }
+      this.heldMove = active.move.slice();
+    } else this.heldMove = [0, 0, 0];
     this.frames = frames;
     this.rumble.update(this.held, this.live.force_fraction, now);
     if (this.busy) this.missed = true;

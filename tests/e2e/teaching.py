@@ -67,12 +67,25 @@ def pad(
     return page.evaluate("a => window.__pad.set(a)", {"axes": axes or {}, "buttons": buttons or {}})
 
 
+def passes(page: Any, n: int = 2) -> None:
+    """Wait until the page's teaching loop has read the devices at least once since now
+    and ``n - 1`` send intervals later (a busy machine delays its passes: a press held for
+    a fixed time could go unseen)."""
+    since = page.evaluate("performance.now()")
+    page.wait_for_function(
+        "([since, n]) => window.lfdTeach.last >= since + (n - 1) * 20",  # SEND_MS apart
+        arg=[since, n],
+        polling=10,
+    )
+
+
 def tap(page: Any, press: Callable[[], Any], release: Callable[[], Any]) -> None:
-    """Press, hold for three loop passes, let go, wait three more."""
+    """Press, hold until the page's loop has read it (and two send intervals more), let
+    go, wait until it has read that too."""
     press()
-    time.sleep(3 * SEND_S + 0.02)
+    passes(page, 3)
     release()
-    time.sleep(3 * SEND_S + 0.02)
+    passes(page, 3)
 
 
 def push(page: Any, on: Callable[[], float], off: Callable[[], float], seconds: float) -> float:
