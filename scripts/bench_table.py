@@ -130,7 +130,7 @@ def run_bench(target: str, timeout_s: float) -> tuple[dict[str, Any], dict[str, 
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
     p.add_argument("--targets", default="sim,execute", help=f"comma separated: {TARGETS}")
     p.add_argument("--out", type=Path, default=ROOT / "docs" / "bench.md")
     p.add_argument("--timeout-s", type=float, default=1800.0, help="per bench")
