@@ -154,6 +154,8 @@ def _part_geom(
     bevelled (MuJoCo collides a mesh as its convex hull, which this one is)."""
     rgba = (0.85, 0.9, 0.95, 0.85)
     hx, hy, hz = g.plug_width / 2, g.plug_height / 2, g.plug_length / 2
+    if g.plug_shape == "cylinder" and 2 * hz > hx:
+        return _round_part(spec, sensor, g, tip, rgba)
     if g.plug_chamfer <= 0.0 and g.plug_shape == "box":
         return box(
             sensor, "plug_body", (hx, hy, hz), (0, 0, tip - hz), rgba, PLUG_BITS | TABLE_BITS, g
@@ -190,6 +192,56 @@ def _part_geom(
     geom.solref = [g.solref_timeconst, 1.0]
     geom.condim = 3
     return geom
+
+
+def _round_part(
+    spec: mujoco.MjSpec,
+    sensor: mujoco.MjsBody,
+    g: CellGeometry,
+    tip: float,
+    rgba: tuple[float, float, float, float],
+) -> mujoco.MjsGeom:
+    """A round part as MuJoCo collides it fast: a capsule of the part's radius whose
+    cylinder runs from the part's top to one radius above its tip (so its side is the
+    part's side exactly, and its rounded end the lead-in, reaching the tip), and a thin
+    square foot at the tip inscribed within the chamfered end (the flat face that seats
+    on the hole's floor). A capsule against the hole's wall boxes is an analytic test;
+    the chamfered cylinder as a convex mesh went through the general convex one, about
+    twice the cost of a contact step. The true shape is drawn, not collided."""
+    r, hz = g.plug_width / 2, g.plug_length / 2
+    half = hz - r / 2  # the capsule's cylinder: from tip - 2 hz to tip - r
+    part = sensor.add_geom(
+        name="plug_body",
+        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+        size=[r, half, 0],
+        pos=[0, 0, tip - r - half],
+    )
+    part.rgba = [0, 0, 0, 0]
+    foot_t = min(0.0005, hz / 4)
+    a = (r - g.plug_chamfer) / math.sqrt(2) if g.plug_chamfer < r else r / 2
+    foot = sensor.add_geom(
+        name="plug_foot",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[a, a, foot_t],
+        pos=[0, 0, tip - foot_t],
+    )
+    foot.rgba = [0, 0, 0, 0]
+    foot.mass = 0.0
+    for geom in (part, foot):
+        geom.contype = geom.conaffinity = PLUG_BITS | TABLE_BITS
+        geom.friction = [g.friction, 0.005, 0.0001]
+        geom.solref = [g.solref_timeconst, 1.0]
+        geom.condim = 3
+    shape = sensor.add_geom(
+        name="plug_shape",
+        type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+        size=[r, hz, 0],
+        pos=[0, 0, tip - hz],
+    )
+    shape.rgba = list(rgba)
+    shape.contype = shape.conaffinity = 0
+    shape.mass = 0.0
+    return part
 
 
 def build_spec(geometry: CellGeometry | None = None, timestep: float = 0.001) -> mujoco.MjSpec:
