@@ -6,7 +6,7 @@ with the cell's scene and the simulation thread, and, on a store without any
 demonstration, synthesises the "sample" session's six scripted
 demonstrations in the background (``/api/health`` answers meanwhile and
 reports their progress). The job lanes get a pool of worker processes
-(:mod:`app.services.workers`, started on first use) for their heavy work, so
+(:mod:`app.runtime.workers`, started on first use) for their heavy work, so
 the simulation thread's process keeps its GIL. On shutdown it stops them in
 reverse order: jobs (then their worker processes), the simulation thread
 (an executing run ends ``stopped``, an open recording is kept), the writer
@@ -31,10 +31,10 @@ from app.api import ROUTERS
 from app.api.guard import Guard
 from app.errors import install_error_handler
 from app.live import SimThread
+from app.runtime.workers import WorkerPool
 from app.services.jobs import Jobs, StoreWriter
 from app.services.sample import first_start, start_sample
 from app.services.studio import Studio
-from app.services.workers import WorkerPool
 from app.settings import SAMPLE_ENV, TOKEN_ENV, Settings
 from app.store import SAMPLE_SESSION, Store
 
@@ -79,7 +79,7 @@ def _worker_pool() -> WorkerPool:
     """The processes that learning, headless runs, experiments and sweeps run in (one
     per core, started on first use, each building its cell once); closed at shutdown
     by ``Jobs.shutdown``."""
-    return WorkerPool(nice=WORKER_NICE, warm="app.services.worker_tasks:warm")
+    return WorkerPool(nice=WORKER_NICE, warm="app.runtime.worker_tasks:warm")
 
 
 def _stop(st: Studio) -> None:

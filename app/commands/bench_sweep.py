@@ -69,9 +69,9 @@ def _design(cases: int, start_s: float) -> dict[str, Any]:
 
 
 def _backends(model: Any, design: Any, workers: int) -> dict[str, Any]:
-    from app.services import sweep_ray
-    from app.services.sweep_backends import run_cases
-    from app.services.sweep_run import CaseDone, SweepRun
+    from app.runtime import sweep_ray
+    from app.runtime.sweep_backends import run_cases
+    from app.runtime.sweep_run import CaseDone, SweepRun
 
     out: dict[str, Any] = {}
     for backend in ("serial", "process", "ray", "ray_joined"):
@@ -172,8 +172,8 @@ def _machine_scaling(workers: int) -> float:
 
 
 def measure(cases: int = 200, start_s: float = 0.0, live: bool = True) -> dict[str, Any]:
-    from app.services.worker_tasks import sweep_model
-    from app.services.workers import default_workers
+    from app.runtime.worker_tasks import sweep_model
+    from app.runtime.workers import default_workers
     from learning import learn
     from sim.experiments.sweep import SweepDesign
     from sim.teaching.demonstrator import synthesize_many

@@ -185,10 +185,10 @@ def _task_rows(
 def main(args: argparse.Namespace) -> int:
     from app.commands._task import model_task
     from app.model_io import load_model
+    from app.runtime.sweep_backends import run_cases
+    from app.runtime.sweep_run import SweepRun
+    from app.runtime.worker_tasks import sweep_model
     from app.services import sweep_report
-    from app.services.sweep_backends import run_cases
-    from app.services.sweep_run import SweepRun
-    from app.services.worker_tasks import sweep_model
     from sim import BUILTIN_TASKS
     from sim.experiments.sweep import SweepDesign
     from sim.experiments.task_sweep import design_poses
@@ -198,7 +198,7 @@ def main(args: argparse.Namespace) -> int:
     task = model_task(model, getattr(args, "task", None))
     on_backend = task == BUILTIN_TASKS["rj45"]  # the backends' workers hold RJ45 cells
     if args.backend == "ray" and on_backend:
-        from app.services.sweep_ray import require
+        from app.runtime.sweep_ray import require
 
         require()
     cases = design.cases()

@@ -11,9 +11,9 @@ front door (:mod:`app.api`, :mod:`app.viewer`, :mod:`app.commands`).
   :mod:`~app.services.experiments`, :mod:`~app.services.sample`,
   :mod:`~app.services.system`: operations on the store and the cell.
 
-Importing the package imports none of them: a worker process imports
-:mod:`~app.services.worker_main` and :mod:`~app.services.worker_tasks` alone (the
-studio's web stack and the learning pipeline would double its start-up).
+The worker processes and the sweep backends they use live in their own room,
+:mod:`app.runtime`. Importing the package imports none of them (the studio's web stack
+and the learning pipeline would double a worker's start-up).
 """
 
 from __future__ import annotations

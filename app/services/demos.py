@@ -9,11 +9,11 @@ from typing import Any
 import numpy as np
 
 from app.errors import Conflict, Missing, Unprocessable
+from app.runtime.worker_tasks import cell as worker_cell
 from app.schemas import SynthesizeIn
 from app.services import datasets, demo_formats
 from app.services.core import Core
 from app.services.tasks import session_task
-from app.services.worker_tasks import cell as worker_cell
 from sim.cell.fixture import FixturePose
 
 __all__ = [

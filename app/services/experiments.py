@@ -4,7 +4,7 @@ Each experiment is a row of kind ``experiment`` in the runs table: ``queued``
 -> ``running`` (with progress) -> ``succeeded`` with the table rows as its
 outcome and every insertion's traces (named ``f<freq>_<controller>.<trace>``),
 or ``failed``; a crash leaves it ``interrupted``. The insertions run headless
-in a worker process (:mod:`app.services.worker_tasks`), never in the live
+in a worker process (:mod:`app.runtime.worker_tasks`), never in the live
 cell; this process writes what they give back.
 """
 
@@ -13,13 +13,13 @@ from __future__ import annotations
 import time
 from typing import Any
 
+from app.runtime.workers import run_task
 from app.schemas import VibrationIn
 from app.services.core import Core
 from app.services.jobs import Job
 from app.services.models import load_model
 from app.services.runs import run_out
 from app.services.tasks import check_model_task, session_task
-from app.services.workers import run_task
 
 __all__ = ["start_vibration"]
 
@@ -46,7 +46,7 @@ def _vibration(st: Core, job: Job, run_id: int, model: Any, body: VibrationIn, t
         }
         result = run_task(
             st.jobs.workers,
-            "app.services.worker_tasks:vibration",
+            "app.runtime.worker_tasks:vibration",
             payload,
             on_progress=progress,
             stop=job.stop_event,

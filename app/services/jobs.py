@@ -11,11 +11,11 @@
   progress fraction that the API reports while it works. A lane's thread
   only waits: the heavy part of learning, headless runs, experiments and
   sweeps runs in :attr:`Jobs.workers`, a pool of worker processes
-  (:mod:`app.services.workers`), so that it never holds the GIL of the live
+  (:mod:`app.runtime.workers`), so that it never holds the GIL of the live
   simulation thread; the results come back here and this process writes them.
 
 Lane threads that need a simulated cell (synthesis) use
-:func:`app.services.worker_tasks.cell`, as the worker processes do: one
+:func:`app.runtime.worker_tasks.cell`, as the worker processes do: one
 :class:`~sim.cell.core.Cell` per thread, never the live one.
 """
 
@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from app.errors import Busy, ServiceUnavailable
-from app.services.workers import WorkerPool
+from app.runtime.workers import WorkerPool
 
 log = logging.getLogger("lfd_studio.jobs")
 

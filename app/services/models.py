@@ -1,7 +1,7 @@
 """The model service: learn a reference (SMMD-DTW + GMM/GMR) from demonstrations, read it.
 
 Learning runs in the "learn" job lane, whose thread hands the work to a
-worker process (:mod:`app.services.worker_tasks`) and writes the result: the
+worker process (:mod:`app.runtime.worker_tasks`) and writes the result: the
 model row is ``learning`` from the start (a crash leaves it ``interrupted`` at
 the next start), then ``ready`` with its arrays, quality report and
 force-field dry-run verdict, or ``failed`` with the reason.
@@ -15,11 +15,11 @@ import numpy as np
 
 from app import limits
 from app.errors import Conflict, Unprocessable
+from app.runtime.worker_tasks import posed
+from app.runtime.workers import run_task
 from app.schemas import LearnIn
 from app.services.core import Core
 from app.services.jobs import Job
-from app.services.worker_tasks import posed
-from app.services.workers import run_task
 from learning import LearnConfig, LearnedModel, LearningError
 from sim.cell.fixture import FixturePose
 
@@ -61,7 +61,7 @@ def _learn(
         demos = [st.store.demonstrations.get(i)[1] for i in demo_ids]
         out = run_task(
             st.jobs.workers,
-            "app.services.worker_tasks:learn",
+            "app.runtime.worker_tasks:learn",
             {
                 "demos": demos,
                 "config": cfg,

@@ -6,7 +6,7 @@ clock pace, so it is visible in the 3-D view, and reports events, progress
 and the final record through :class:`RunService` (a
 :class:`~app.live.RunListener`) to the store writer. A headless run
 (``realtime: false``) executes as fast as the CPU allows in a worker
-process's own cell (:mod:`app.services.worker_tasks`), whose events and
+process's own cell (:mod:`app.runtime.worker_tasks`), whose events and
 progress come back to this process. Either way the run row is
 ``queued``/``running`` until it ends; a crash leaves it ``interrupted`` at the
 next start.
@@ -20,12 +20,12 @@ from typing import Any
 import numpy as np
 
 from app.errors import Conflict
+from app.runtime.workers import run_task
 from app.schemas import RunIn
 from app.services.core import Core
 from app.services.jobs import Job
 from app.services.models import dry_run_summary, load_model
 from app.services.tasks import check_model_task, session_task
-from app.services.workers import run_task
 from sim.cell.disturbance import Disturbance
 from sim.cell.fixture import FixturePose
 from sim.errors import UnsafeReference
@@ -262,7 +262,7 @@ class RunService:
             }
             result: ExecutionResult = run_task(
                 st.jobs.workers,
-                "app.services.worker_tasks:headless_run",
+                "app.runtime.worker_tasks:headless_run",
                 payload,
                 on_progress=on_progress,
                 stop=job.stop_event,

@@ -3,7 +3,7 @@
 A sweep is a row of the ``sweeps`` table, ``queued`` -> ``running`` ->
 ``succeeded`` (every case has a row), ``stopped`` (asked to, or the studio
 stopped) or ``failed``; a crash leaves it ``interrupted`` at the next start.
-The "sweep" lane's thread drives a backend (:mod:`app.services.sweep_backends`);
+The "sweep" lane's thread drives a backend (:mod:`app.runtime.sweep_backends`);
 the cases run in the studio's worker processes (``process``, sharing them with
 learning and headless runs, behind those) or on Ray, and each finished case's
 row comes back here and is written at once, so a crash keeps it. A resume runs
@@ -15,15 +15,15 @@ from __future__ import annotations
 from typing import Any
 
 from app.errors import Conflict
+from app.runtime.sweep_backends import run_cases
+from app.runtime.sweep_run import CaseDone, SweepRun
+from app.runtime.worker_tasks import SweepModel, sweep_model
 from app.schemas import SweepIn
 from app.services.core import Core
 from app.services.jobs import Job
 from app.services.models import load_model
-from app.services.sweep_backends import run_cases
 from app.services.sweep_report import axes_of, to_csv
-from app.services.sweep_run import CaseDone, SweepRun
 from app.services.tasks import check_model_task, session_task
-from app.services.worker_tasks import SweepModel, sweep_model
 from app.store import InvalidRecord
 from sim.experiments.sweep import SweepDesign
 
@@ -63,7 +63,7 @@ def _design_fields(stored: dict[str, Any]) -> dict[str, Any]:
 
 def _check_backend(backend: str) -> None:
     if backend == "ray":
-        from app.services.sweep_ray import require
+        from app.runtime.sweep_ray import require
 
         require()
 

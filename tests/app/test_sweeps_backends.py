@@ -12,10 +12,10 @@ import time
 
 import pytest
 
-from app.services.sweep_backends import run_cases
-from app.services.sweep_run import CaseDone, SweepRun
-from app.services.worker_tasks import sweep_model
-from app.services.workers import WorkerPool
+from app.runtime.sweep_backends import run_cases
+from app.runtime.sweep_run import CaseDone, SweepRun
+from app.runtime.worker_tasks import sweep_model
+from app.runtime.workers import WorkerPool
 from sim.experiments.sweep import SweepDesign
 from tests.app.conftest import kill_busy
 
@@ -56,7 +56,7 @@ def test_the_same_design_gives_identical_rows_on_every_backend(model):
 
 def test_a_worker_killed_mid_case_costs_one_retry_then_an_error_row(model):
     design = SweepDesign.from_dict({"grid": {"amplitude_mm": [0.5], "frequency_hz": [1.0, 1.5]}})
-    pool = WorkerPool(1, warm="app.services.worker_tasks:warm")
+    pool = WorkerPool(1, warm="app.runtime.worker_tasks:warm")
     killed: list[int] = []
     killer = threading.Thread(target=kill_busy, args=(pool.busy_pids, 2, killed))
     killer.start()

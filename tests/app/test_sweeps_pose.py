@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import pytest
 
-from app.services import worker_tasks
-from app.services.sweep_backends import run_cases
-from app.services.sweep_run import SweepRun
-from app.services.worker_main import TaskContext
+from app.runtime import worker_tasks
+from app.runtime.sweep_backends import run_cases
+from app.runtime.sweep_run import SweepRun
+from app.runtime.worker_main import TaskContext
 from learning import LearnedModel, learn
 from sim import Disturbance, FixturePose
 from sim.execution.executor import ExecutionConfig

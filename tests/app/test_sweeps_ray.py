@@ -15,9 +15,9 @@ from pathlib import Path
 
 import pytest
 
-from app.services.sweep_backends import run_cases
-from app.services.sweep_run import CaseDone, SweepRun
-from app.services.worker_tasks import sweep_model
+from app.runtime.sweep_backends import run_cases
+from app.runtime.sweep_run import CaseDone, SweepRun
+from app.runtime.worker_tasks import sweep_model
 from sim.experiments.sweep import SweepDesign
 from tests.app.conftest import kill_busy
 
@@ -31,7 +31,7 @@ NO_HANG_S = 240.0
 
 @pytest.fixture(scope="module")
 def local_ray():
-    from app.services.sweep_ray import local_cluster
+    from app.runtime.sweep_ray import local_cluster
 
     with local_cluster(2):  # waits for a local Ray an earlier test's sweep started
         yield

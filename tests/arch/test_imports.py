@@ -4,7 +4,9 @@
 inside ``sim`` the rooms import one way (``cell`` <- ``control`` <- {``teaching``,
 ``evaluation``} <- ``execution`` <- ``experiments``, all may import ``sim.errors``); inside
 ``app`` the settings import nothing of ours, the services never import a
-front door (``app.api``, ``app.viewer``, ``app.commands``), and the front doors
+front door (``app.api``, ``app.viewer``, ``app.commands``), the runtime
+(``app.runtime``: worker processes, sweep backends) is used by the services and imports
+none of them, nor the store, the live thread or a front door, and the front doors
 never import each other.
 """
 
@@ -19,6 +21,9 @@ from tests.arch.imports import cycles, import_graph
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("app", "sim", "learning")
 FRONT_DOORS = ("app.api", "app.viewer", "app.commands")
+#: What the runtime room (worker processes, sweep backends) never imports: the domain
+#: services that use it, the store and the live thread they own, and the front doors.
+RUNTIME_NEVER = ("app.services", "app.store", "app.live", *FRONT_DOORS)
 #: The rooms of ``sim`` in import order: each may import those before it, never one after
 #: it; teaching and evaluation stand side by side (neither imports the other).
 SIM_ROOMS = ("cell", "control", ("teaching", "evaluation"), "execution", "experiments")
@@ -86,6 +91,7 @@ def test_the_checker_finds_a_cycle(tmp_path):
         *[("app.services", door) for door in FRONT_DOORS],
         *[("app.live", door) for door in FRONT_DOORS],
         *[("app.store", door) for door in FRONT_DOORS],
+        *[("app.runtime", room) for room in RUNTIME_NEVER],
         *[(a, b) for a in FRONT_DOORS for b in FRONT_DOORS if a != b],
     ],
 )

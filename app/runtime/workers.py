@@ -2,7 +2,7 @@
 
 A :class:`WorkerPool` keeps up to ``workers`` processes, started lazily when
 work arrives, forked from a fork server that holds a built cell
-(:mod:`app.services.fork_server`; the server has threads, so forking it is
+(:mod:`app.runtime.fork_server`; the server has threads, so forking it is
 unsafe): a worker is ready in 0.01 s of CPU (spawned, each imported our
 packages and built its cell again, about 1.4 s). Each runs one task at a time,
 a ``"module:function"`` called as ``fn(payload, ctx)`` with a
@@ -33,8 +33,8 @@ from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
-from app.services import fork_server
-from app.services.worker_main import TaskContext, call, worker_main
+from app.runtime import fork_server
+from app.runtime.worker_main import TaskContext, call, worker_main
 
 log = logging.getLogger("lfd_studio.workers")
 

@@ -1,7 +1,7 @@
 """The fork server the worker pools' processes come from (``forkserver`` start method).
 
 A fresh interpreter, started by this process on its first worker, that imports
-:data:`PRELOAD` (:mod:`app.services.worker_preload`: our packages, numba's kernels, a
+:data:`PRELOAD` (:mod:`app.runtime.worker_preload`: our packages, numba's kernels, a
 built cell) and then forks every worker of this process's pools. It takes the first
 pool's niceness (:data:`NICE_ENV`, read by the preload) so that its warm-up is niced as
 the workers are. Where there is no fork server, workers are spawned.
@@ -16,7 +16,7 @@ from typing import Any
 __all__ = ["NICE_ENV", "PRELOAD", "context"]
 
 #: What the fork server imports before it forks the first worker.
-PRELOAD = "app.services.worker_preload"
+PRELOAD = "app.runtime.worker_preload"
 #: The niceness the fork server takes before its warm-up (the first pool's workers').
 NICE_ENV = "LFD_STUDIO_WORKER_NICE"
 _nice: list[int] = []

@@ -1,4 +1,4 @@
-"""What runs inside a worker process (:mod:`app.services.workers`): ``fn(payload, ctx)``.
+"""What runs inside a worker process (:mod:`app.runtime.workers`): ``fn(payload, ctx)``.
 
 Each worker builds one cell (:func:`warm`) and keeps it, and keeps the last
 few sweep models it was sent and their references per jack pose (by the
@@ -20,7 +20,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from app.services.worker_main import TaskContext
+from app.runtime.worker_main import TaskContext
 
 __all__ = [
     "SweepModel",

@@ -1,7 +1,7 @@
 """The ``ray`` sweep backend: cases as tasks on Ray actors, one actor per CPU.
 
 Each actor builds its cell once (like a pool worker) and runs
-:func:`app.services.worker_tasks.sweep_case`; the model goes to the object
+:func:`app.runtime.worker_tasks.sweep_case`; the model goes to the object
 store once (``ray.put``) and each actor rebuilds it once and keeps its
 reference per jack pose.
 With an address (``ray_address``, else ``$LFD_STUDIO_RAY_ADDRESS``; ``auto``
@@ -30,8 +30,8 @@ from collections import deque
 from collections.abc import Iterator
 from typing import Any
 
-from app.services.sweep_run import ATTEMPTS, CaseDone, SweepRun
-from app.services.workers import TaskContext, default_workers
+from app.runtime.sweep_run import ATTEMPTS, CaseDone, SweepRun
+from app.runtime.workers import TaskContext, default_workers
 from sim.errors import InvalidParameter
 from sim.experiments.sweep import Case, error_row
 
@@ -79,15 +79,15 @@ class _SweepActor:
     """A Ray actor holding one cell (the class is made remote in :func:`run_ray`)."""
 
     def __init__(self) -> None:
-        from app.services import worker_tasks
-        from app.services.worker_main import single_threaded_blas
+        from app.runtime import worker_tasks
+        from app.runtime.worker_main import single_threaded_blas
 
         single_threaded_blas()  # one CPU per actor, as for a pool's worker
         worker_tasks.warm()
         single_threaded_blas()
 
     def run(self, model: Any, case: dict[str, Any]) -> Any:
-        from app.services import worker_tasks
+        from app.runtime import worker_tasks
 
         payload = {"model": model, "case": case}
         return worker_tasks.sweep_case(payload, TaskContext(None, None))

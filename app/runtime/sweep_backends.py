@@ -1,5 +1,5 @@
 """Where a sweep's cases run: ``serial`` (this thread), ``process`` (a worker pool,
-the default) or ``ray`` (a Ray cluster: :mod:`app.services.sweep_ray`).
+the default) or ``ray`` (a Ray cluster: :mod:`app.runtime.sweep_ray`).
 
 Every backend runs :func:`sim.experiments.sweep.run_case` on the same cases with the same
 reference, so one design gives the same rows, row for row, on each (a case's
@@ -19,8 +19,8 @@ from concurrent.futures import FIRST_COMPLETED, CancelledError
 from concurrent.futures import wait as wait_futures
 from typing import Any
 
-from app.services.sweep_run import ATTEMPTS, SWEEP_PRIORITY, CaseDone, SweepRun
-from app.services.workers import WorkerDied, WorkerPool
+from app.runtime.sweep_run import ATTEMPTS, SWEEP_PRIORITY, CaseDone, SweepRun
+from app.runtime.workers import WorkerDied, WorkerPool
 from sim.errors import InvalidParameter
 from sim.experiments.sweep import Case, CaseCancelled, error_row
 
@@ -43,14 +43,14 @@ def run_cases(backend: str, run: SweepRun) -> list[dict[str, Any]]:
     elif backend == "process":
         rows = _process(run)
     else:
-        from app.services.sweep_ray import run_ray
+        from app.runtime.sweep_ray import run_ray
 
         rows = run_ray(run)
     return sorted(rows, key=lambda r: r["index"])
 
 
 def _serial(run: SweepRun) -> list[dict[str, Any]]:
-    from app.services import worker_tasks
+    from app.runtime import worker_tasks
     from sim.experiments.sweep import run_case
 
     cell = worker_tasks.cell(run.model.task)
@@ -73,7 +73,7 @@ def _serial(run: SweepRun) -> list[dict[str, Any]]:
 def _process(run: SweepRun) -> list[dict[str, Any]]:
     own = run.pool is None
     pool = run.pool or WorkerPool(
-        run.workers, nice=run.nice_offset(), warm="app.services.worker_tasks:warm"
+        run.workers, nice=run.nice_offset(), warm="app.runtime.worker_tasks:warm"
     )
     rows: list[dict[str, Any]] = []
     pending: dict[Any, tuple[Case, int, Any]] = {}
@@ -85,7 +85,7 @@ def _process(run: SweepRun) -> list[dict[str, Any]]:
         # A retry goes ahead of the queued cases, so that a case's attempts run together.
         priority = SWEEP_PRIORITY if attempt == 1 else SWEEP_PRIORITY - 1
         handle = pool.submit(
-            "app.services.worker_tasks:sweep_case", payload, priority=priority, shared=shared
+            "app.runtime.worker_tasks:sweep_case", payload, priority=priority, shared=shared
         )
         pending[handle.future] = (case, attempt, handle)
 

@@ -1,4 +1,4 @@
-"""The worker process's side of :mod:`app.services.workers`: its main loop and the
+"""The worker process's side of :mod:`app.runtime.workers`: its main loop and the
 :class:`TaskContext` a task sees. Imports nothing of ours (a spawned worker starts fast)."""
 
 from __future__ import annotations

@@ -1,13 +1,13 @@
-"""Imported once by the worker pool's fork server (:mod:`app.services.workers`).
+"""Imported once by the worker pool's fork server (:mod:`app.runtime.workers`).
 
 The fork server is a fresh interpreter (no threads) that imports this module and
 then forks every worker of the process's pools. What it holds here, each worker
 starts with: our packages imported, numba's kernels loaded, and the cell built
-(:func:`app.services.worker_tasks.warm`), so a worker is ready in a fraction of a
+(:func:`app.runtime.worker_tasks.warm`), so a worker is ready in a fraction of a
 second instead of importing and building all of that again (about 1.4 s of CPU).
-It takes the workers' niceness first (the first pool's, :data:`~app.services.fork_server.NICE_ENV`)
+It takes the workers' niceness first (the first pool's, :data:`~app.runtime.fork_server.NICE_ENV`)
 and one BLAS thread, as in every worker
-(:func:`~app.services.worker_main.single_threaded_blas`), before numpy loads.
+(:func:`~app.runtime.worker_main.single_threaded_blas`), before numpy loads.
 """
 
 from __future__ import annotations
@@ -15,14 +15,14 @@ from __future__ import annotations
 import logging
 import os
 
-from app.services.fork_server import NICE_ENV
-from app.services.worker_main import nice_to, single_threaded_blas
+from app.runtime.fork_server import NICE_ENV
+from app.runtime.worker_main import nice_to, single_threaded_blas
 
 nice_to(int(os.environ.get(NICE_ENV, "0")))
 single_threaded_blas()
 
 try:
-    from app.services import worker_tasks
+    from app.runtime import worker_tasks
 
     worker_tasks.warm()
 except Exception:  # noqa: BLE001 - each worker then builds what it needs itself

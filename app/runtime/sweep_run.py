@@ -7,8 +7,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from app.services.worker_tasks import SweepModel
-from app.services.workers import WorkerPool
+from app.runtime.worker_tasks import SweepModel
+from app.runtime.workers import WorkerPool
 from sim.experiments.sweep import Case
 
 __all__ = ["ATTEMPTS", "SWEEP_PRIORITY", "CaseDone", "SweepRun"]
@@ -35,7 +35,7 @@ class SweepRun:
 
     Attributes:
         model: the learned model as the workers get it
-            (:func:`app.services.worker_tasks.sweep_model`).
+            (:func:`app.runtime.worker_tasks.sweep_model`).
         cases: the cases to run (any subset of a design).
         on_row: called for each finished case (in the calling thread).
         should_stop: polled; True drops what has not finished.
