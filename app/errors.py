@@ -1,56 +1,32 @@
-"""The studio's HTTP errors: one handler turns every exception into ``{"error", "detail"}``.
+"""The studio's own errors: what went wrong and what is allowed, with no HTTP in them.
 
-The packages raise their own precise errors (``sim.errors.SimError``,
-``learning.errors.LearningError``, ``app.store.errors.StoreError``, all with
-messages that say what was wrong and what is allowed); the API layer adds the
-few conditions that only exist at the edge (:class:`Conflict`,
-:class:`PayloadTooLarge`, ...). :func:`error_response` is the one place that
-maps them to a status and a machine-readable code:
+The packages raise their precise errors (``sim.errors.SimError``,
+``learning.errors.LearningError``, ``app.store.errors.StoreError``); the studio's
+own rooms below the front doors (the live thread, the services, the runtime) add
+the few conditions that are about the studio rather than one package
+(:class:`Conflict`: its state forbids it now; :class:`Busy`: a job lane is full;
+:class:`ServiceUnavailable`: a part of it is not running...). Each carries a
+machine-readable :attr:`~StudioError.code` and a message that says what was wrong
+and what is allowed.
 
-====================================================  ======  =========================
-exception                                             status  ``error``
-====================================================  ======  =========================
-malformed JSON body                                   400     ``malformed_json``
-``RequestValidationError`` (pydantic)                 422     ``invalid_request``
-``InvalidParameter``, ``InvalidDemonstration``,        422     snake case of the class
-``UnsafeReference``, every ``LearningError``
-``NotFound`` (store)                                  404     ``not_found``
-``HandleNotHeld``, ``RecorderError``, ``Conflict``,    409     snake case of the class
-``AlreadyExists``, ``InvalidRecord``
-``Unauthorized``                                      401     ``unauthorized``
-``PayloadTooLarge``                                   413     ``payload_too_large``
-``UnsupportedMediaType``                              415     ``unsupported_media_type``
-``RecordingTooShort`` (fewer than 2 samples at stop)   422     ``recording_too_short``
-a known path with another method                      405     ``method_not_allowed``
-``Busy`` (a job lane is full; ``Retry-After``)         429     ``busy``
-``StoreUnavailable``, ``ServiceUnavailable``           503     snake case of the class
-anything else                                         500     ``internal_error``
-====================================================  ======  =========================
+:func:`error_code` and :func:`error_detail` name any exception the same way for every
+front door (a job's ``error_code``, the viewer's notifications, the REST body);
+:func:`studio_fault` says whether the studio rather than the request failed (those
+are logged). Only :mod:`app.api.errors` knows the HTTP status each becomes.
 
-A 405 carries ``Allow`` with every method the path has (all its routes, not only
-the first one the router found), a 401 ``WWW-Authenticate: Bearer``, a 429
-``Retry-After``.
+This module imports no framework; everything in ``app`` may import it.
 """
 
 from __future__ import annotations
 
-import logging
 import re
-from typing import Any
-
-from fastapi import FastAPI, Request
-from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse
-from starlette.exceptions import HTTPException as StarletteHTTPException
+from typing import ClassVar
 
 from app.store.errors import AlreadyExists, InvalidRecord, NotFound, StoreError, StoreUnavailable
 from learning.errors import LearningError
-from sim.errors import RecorderError, SimError
-
-log = logging.getLogger("lfd_studio.api")
+from sim.errors import SimError
 
 __all__ = [
-    "ApiError",
     "BadRequest",
     "Busy",
     "Conflict",
@@ -59,100 +35,80 @@ __all__ = [
     "PayloadTooLarge",
     "RecordingTooShort",
     "ServiceUnavailable",
+    "StudioError",
     "Unauthorized",
     "Unprocessable",
     "UnsupportedMediaType",
-    "allowed_methods",
-    "error_json",
-    "error_response",
-    "install_error_handler",
+    "error_code",
+    "error_detail",
+    "studio_fault",
 ]
 
 
-class ApiError(Exception):
-    """An error that exists only at the HTTP edge; ``status`` and ``code`` say how to answer."""
+class StudioError(Exception):
+    """Base of the studio's own errors; :attr:`code` names the condition for machines,
+    :attr:`detail` says what was wrong and what is allowed."""
 
-    status = 400
-    code = "bad_request"
+    code: ClassVar[str] = "bad_request"
 
     def __init__(self, detail: str) -> None:
         super().__init__(detail)
         self.detail = detail
 
-    @property
-    def headers(self) -> dict[str, str] | None:
-        """Extra response headers (``WWW-Authenticate``, ``Retry-After``)."""
-        return None
 
-
-class BadRequest(ApiError):
+class BadRequest(StudioError):
     """The request cannot be read (e.g. an unparseable upload)."""
 
 
-class MalformedJson(ApiError):
+class MalformedJson(StudioError):
     """A body that should be JSON does not parse."""
 
     code = "malformed_json"
 
 
-class Unauthorized(ApiError):
-    """A mutating request without the studio's bearer token."""
+class Unauthorized(StudioError):
+    """A change requested without the studio's bearer token."""
 
-    status = 401
     code = "unauthorized"
 
-    @property
-    def headers(self) -> dict[str, str] | None:
-        return {"WWW-Authenticate": "Bearer"}
 
-
-class Missing(ApiError):
+class Missing(StudioError):
     """Something the request names does not exist (said with what does)."""
 
-    status = 404
     code = "not_found"
 
 
-class Conflict(ApiError):
+class Conflict(StudioError):
     """The request is valid but the studio's state forbids it now (a run is active...)."""
 
-    status = 409
     code = "conflict"
 
 
-class PayloadTooLarge(ApiError):
-    """The request body is larger than the endpoint accepts."""
+class PayloadTooLarge(StudioError):
+    """The input is larger than the operation accepts."""
 
-    status = 413
     code = "payload_too_large"
 
 
-class UnsupportedMediaType(ApiError):
-    """The request body's content type is not one the endpoint reads."""
+class UnsupportedMediaType(StudioError):
+    """The input's content type is not one the operation reads."""
 
-    status = 415
     code = "unsupported_media_type"
 
 
-class Busy(ApiError):
+class Busy(StudioError):
     """A bounded job lane is full: nothing was started; retry after ``retry_after_s``."""
 
-    status = 429
     code = "busy"
 
     def __init__(self, detail: str, retry_after_s: int = 5) -> None:
         super().__init__(detail)
         self.retry_after_s = retry_after_s
 
-    @property
-    def headers(self) -> dict[str, str] | None:
-        return {"Retry-After": str(self.retry_after_s)}
 
+class Unprocessable(StudioError):
+    """Well-formed but semantically invalid input."""
 
-class Unprocessable(ApiError):
-    """Well-formed but semantically invalid input that only the API layer can judge."""
-
-    status = 422
     code = "invalid_request"
 
 
@@ -163,10 +119,9 @@ class RecordingTooShort(Unprocessable):
     code = "recording_too_short"
 
 
-class ServiceUnavailable(ApiError):
+class ServiceUnavailable(StudioError):
     """A part of the studio (the simulation thread, a feature) cannot serve the request."""
 
-    status = 503
     code = "service_unavailable"
 
 
@@ -174,119 +129,39 @@ def _snake(name: str) -> str:
     return re.sub(r"(?<!^)(?=[A-Z])", "_", name).lower()
 
 
-def _location(loc: tuple[Any, ...]) -> str:
-    parts = [str(p) for p in loc if p not in ("body",)] or ["body"]
-    return ".".join(parts)
-
-
-def _validation_detail(exc: RequestValidationError) -> tuple[int, str, str]:
-    errors = list(exc.errors())
-    if any(e.get("type") == "json_invalid" for e in errors):
-        e = next(e for e in errors if e.get("type") == "json_invalid")
-        ctx = e.get("ctx", {}) or {}
-        where = f" at position {e['loc'][-1]}" if len(e.get("loc", ())) > 1 else ""
-        reason = ctx.get("error", "invalid JSON")
-        return (
-            400,
-            "malformed_json",
-            f"the request body is not valid JSON{where}: {reason}; send a JSON object",
-        )
-    parts = []
-    for e in errors[:10]:
-        msg = str(e.get("msg", "invalid"))
-        got = e.get("input")
-        shown = "" if isinstance(got, dict | list) or got is None else f" (got {got!r})"
-        parts.append(f"{_location(tuple(e.get('loc', ())))}: {msg}{shown}")
-    if len(errors) > 10:
-        parts.append(f"... and {len(errors) - 10} more")
-    return 422, "invalid_request", "; ".join(parts)
-
-
-def error_response(exc: BaseException) -> tuple[int, str, str]:
-    """``(status, code, detail)`` for any exception (the single mapping of the studio)."""
-    if isinstance(exc, ApiError):
-        return exc.status, exc.code, exc.detail
-    if isinstance(exc, RequestValidationError):
-        return _validation_detail(exc)
-    if isinstance(exc, StarletteHTTPException):
-        code = {404: "not_found", 405: "method_not_allowed"}.get(exc.status_code, "http_error")
-        return exc.status_code, code, str(exc.detail)
+def error_code(exc: BaseException) -> str:
+    """The machine-readable name of ``exc``: a studio error's :attr:`~StudioError.code`,
+    ``not_found`` for a missing row, the snake case of a package error's class
+    (``invalid_parameter``, ``store_full``...), ``store_error`` for another store
+    failure, ``internal_error`` for anything unexpected."""
+    if isinstance(exc, StudioError):
+        return exc.code
     if isinstance(exc, NotFound):
-        return 404, "not_found", str(exc)
-    if isinstance(exc, StoreUnavailable):
-        return 503, _snake(type(exc).__name__), str(exc)
-    if isinstance(exc, AlreadyExists | InvalidRecord):
-        return 409, _snake(type(exc).__name__), str(exc)
+        return "not_found"
+    if isinstance(exc, StoreUnavailable | AlreadyExists | InvalidRecord):
+        return _snake(type(exc).__name__)
     if isinstance(exc, StoreError):
-        return 503, "store_error", str(exc)
-    if isinstance(exc, SimError):
-        # HandleNotHeld and RecorderError are about the studio's state, not the input.
-        from sim.teaching.haptic import HandleNotHeld
-
-        status = 409 if isinstance(exc, HandleNotHeld | RecorderError) else 422
-        return status, _snake(type(exc).__name__), str(exc)
-    if isinstance(exc, LearningError):
-        return 422, _snake(type(exc).__name__), str(exc)
-    return 500, "internal_error", f"unexpected {type(exc).__name__}: {exc}; see the server log"
+        return "store_error"
+    if isinstance(exc, SimError | LearningError):
+        return _snake(type(exc).__name__)
+    return "internal_error"
 
 
-#: The methods a 405's ``Allow`` may name.
-_METHODS = ("GET", "HEAD", "POST", "PUT", "PATCH", "DELETE", "OPTIONS")
+def error_detail(exc: BaseException) -> str:
+    """What was wrong and what is allowed (an unexpected error says so and points at
+    the server log)."""
+    if isinstance(exc, StudioError):
+        return exc.detail
+    if error_code(exc) == "internal_error":
+        return f"unexpected {type(exc).__name__}: {exc}; see the server log"
+    return str(exc)
 
 
-def allowed_methods(routes: list[Any], scope: dict[str, Any]) -> list[str]:
-    """Every method some route fully matches for the request's path: the ``Allow`` of a
-    405. (Starlette's router names only the first route it finds, but a path such as
-    ``/api/demos`` has one route per method.)"""
-    from starlette.routing import Match
-
-    allowed = []
-    for method in _METHODS:
-        probe = {**scope, "method": method}
-        if any(route.matches(probe)[0] is Match.FULL for route in routes):
-            allowed.append(method)
-    return allowed
-
-
-async def _handle(request: Request, exc: Exception) -> JSONResponse:
-    status, code, detail = error_response(exc)
-    if status >= 500 and not isinstance(exc, ApiError | StoreError):
-        log.error("%s %s failed", request.method, request.url.path, exc_info=exc)
-    if status == 405:
-        allow = allowed_methods(request.app.router.routes, dict(request.scope))
-        detail = (
-            f"Method Not Allowed: {request.method} {request.url.path}; "
-            f"this path allows {', '.join(allow) or 'no method'}"
-        )
-        return JSONResponse(
-            {"error": code, "detail": detail}, status_code=405, headers={"Allow": ", ".join(allow)}
-        )
-    return error_json(exc)
-
-
-def error_json(exc: BaseException) -> JSONResponse:
-    """The ``{"error", "detail"}`` response of ``exc`` (with its headers: Retry-After,
-    WWW-Authenticate, and Starlette's own, such as a 405's Allow)."""
-    status, code, detail = error_response(exc)
-    headers: dict[str, str] | None = None
-    if isinstance(exc, ApiError):
-        headers = exc.headers
-    elif isinstance(exc, StarletteHTTPException) and exc.headers:
-        headers = dict(exc.headers)
-    if status == 401 and headers is None:
-        headers = {"WWW-Authenticate": "Bearer"}
-    return JSONResponse({"error": code, "detail": detail}, status_code=status, headers=headers)
-
-
-def install_error_handler(app: FastAPI) -> None:
-    """Register :func:`error_response` (through one handler) for every exception family."""
-    for cls in (
-        ApiError,
-        RequestValidationError,
-        StarletteHTTPException,
-        StoreError,
-        SimError,
-        LearningError,
-        Exception,
-    ):
-        app.add_exception_handler(cls, _handle)
+def studio_fault(exc: BaseException) -> bool:
+    """Whether the studio, not the request, failed: a part not running, a store that
+    cannot take the write, or an unexpected exception (the errors worth a log line)."""
+    if isinstance(exc, StudioError):
+        return isinstance(exc, ServiceUnavailable)
+    if isinstance(exc, StoreError):
+        return not isinstance(exc, NotFound | AlreadyExists | InvalidRecord)
+    return not isinstance(exc, SimError | LearningError)

@@ -28,8 +28,8 @@ from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
 from app.api import ROUTERS
+from app.api.errors import install_error_handler
 from app.api.guard import Guard
-from app.errors import install_error_handler
 from app.live import SimThread
 from app.runtime.workers import WorkerPool
 from app.services.jobs import Jobs, StoreWriter

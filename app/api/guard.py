@@ -12,7 +12,8 @@ import re
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app import limits
-from app.errors import PayloadTooLarge, Unauthorized, allowed_methods, error_json
+from app.api.errors import allowed_methods, error_json
+from app.errors import PayloadTooLarge, Unauthorized
 
 __all__ = ["Guard"]
 

@@ -6,8 +6,8 @@
   recording's ``finish`` always lands after its last chunk.
 * :class:`Jobs`: named lanes ("learn", "synth", "run", "experiment", "sweep"),
   each a small thread pool with a bounded queue; a lane that is full answers
-  :class:`~app.errors.Busy` (429 with ``Retry-After``: nothing was started,
-  no thread is added). Every :class:`Job` carries a stage and a
+  :class:`~app.errors.Busy` (nothing was started, no thread is added; retry
+  after its ``retry_after_s``). Every :class:`Job` carries a stage and a
   progress fraction that the API reports while it works. A lane's thread
   only waits: the heavy part of learning, headless runs, experiments and
   sweeps runs in :attr:`Jobs.workers`, a pool of worker processes
@@ -31,7 +31,7 @@ from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
-from app.errors import Busy, ServiceUnavailable
+from app.errors import Busy, ServiceUnavailable, error_code, error_detail
 from app.runtime.workers import WorkerPool
 
 log = logging.getLogger("lfd_studio.jobs")
@@ -242,9 +242,7 @@ class Jobs:
         try:
             job.result = fn(job)
         except BaseException as exc:
-            from app.errors import error_response
-
-            _, job.error_code, job.error = error_response(exc)
+            job.error_code, job.error = error_code(exc), error_detail(exc)
             job.status, job.finished = "failed", time.time()
             if job.error_code == "internal_error":
                 log.error("%s job %d failed", job.kind, job.id, exc_info=exc)

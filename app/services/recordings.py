@@ -20,7 +20,7 @@ from concurrent.futures import Future
 from typing import Any
 
 from app import limits
-from app.errors import ApiError, Conflict, RecordingTooShort
+from app.errors import Conflict, RecordingTooShort, StudioError
 from app.schemas import RecordingStartIn
 from app.services.core import Core
 from sim.errors import RecorderError
@@ -108,7 +108,7 @@ class RecordingService:
         )
         try:
             self.stop(demo_id)
-        except (ApiError, RecorderError) as exc:  # stopped meanwhile by the user, or too short
+        except (StudioError, RecorderError) as exc:  # stopped meanwhile by the user, or too short
             log.info("recording %d: the automatic stop found %s", demo_id, exc)
 
     def stop(self, only: int | None = None) -> dict[str, Any]:

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 import viser
 
-from app.errors import Conflict, error_response
+from app.errors import Conflict, error_detail, studio_fault
 from app.schemas import FIXTURE_XY_MM, FIXTURE_YAW_DEG, FixturePoseIn
 from app.services import fixture
 from app.services.core import Core
@@ -193,8 +193,8 @@ class FixtureGizmos:
         try:
             self.move(cid, position, wxyz)
         except Exception as exc:  # noqa: BLE001 - shown to the user like a REST error
-            status, _, detail = error_response(exc)
-            if status >= 500:
+            detail = error_detail(exc)
+            if studio_fault(exc):
                 log.error("jack gizmo move failed", exc_info=exc)
             self.last_error[cid] = detail
             self._notify(cid, "Jack not moved", detail, "red")

@@ -46,14 +46,13 @@ CAMERA_LABELS: dict[str, str] = dict(
 def _error_text(exc: BaseException) -> str:
     from pydantic import ValidationError
 
-    from app.errors import error_response
+    from app.errors import error_detail, studio_fault
 
     if isinstance(exc, ValidationError):
         return "; ".join(str(e.get("msg", e)) for e in exc.errors())
-    status, _, detail = error_response(exc)
-    if status >= 500:
+    if studio_fault(exc):
         log.error("panel action failed", exc_info=exc)
-    return detail
+    return error_detail(exc)
 
 
 class ClientPanel:

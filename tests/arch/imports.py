@@ -11,7 +11,7 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-__all__ = ["cycles", "import_graph"]
+__all__ = ["cycles", "external_imports", "import_graph"]
 
 
 def _modules(root: Path, packages: tuple[str, ...]) -> dict[str, Path]:
@@ -61,6 +61,25 @@ def import_graph(root: Path, packages: tuple[str, ...]) -> dict[str, set[str]]:
                 if known and known != module:
                     graph[module].add(known)
     return graph
+
+
+def external_imports(root: Path, packages: tuple[str, ...]) -> dict[str, set[str]]:
+    """``{module: {top-level names of the packages it imports that are not ours}}`` over
+    the ``packages`` below ``root`` (``from fastapi.responses import X`` gives
+    ``fastapi``), wherever the statement stands; relative imports are ours."""
+    modules = _modules(root, packages)
+    found: dict[str, set[str]] = {m: set() for m in modules}
+    for module, path in modules.items():
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            names: list[str] = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names = [node.module]
+            found[module].update(
+                top for top in (n.partition(".")[0] for n in names) if top not in packages
+            )
+    return found
 
 
 def cycles(graph: dict[str, set[str]]) -> list[list[str]]:

@@ -7,7 +7,9 @@ inside ``sim`` the rooms import one way (``cell`` <- ``control`` <- {``teaching`
 front door (``app.api``, ``app.viewer``, ``app.commands``), the runtime
 (``app.runtime``: worker processes, sweep backends) is used by the services and imports
 none of them, nor the store, the live thread or a front door, and the front doors
-never import each other.
+never import each other. Only the front doors and the composition root
+(``app.server``, ``app.cli``) import the web framework (fastapi, starlette): below them
+errors are the domain's and ``app.api`` alone maps them to HTTP.
 """
 
 from __future__ import annotations
@@ -16,13 +18,16 @@ from pathlib import Path
 
 import pytest
 
-from tests.arch.imports import cycles, import_graph
+from tests.arch.imports import cycles, external_imports, import_graph
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("app", "sim", "learning")
 FRONT_DOORS = ("app.api", "app.viewer", "app.commands")
 #: What the runtime room (worker processes, sweep backends) never imports: the domain
 #: services that use it, the store and the live thread they own, and the front doors.
+#: The web framework, which only the front doors and the composition root may import.
+WEB_FRAMEWORK = ("fastapi", "starlette")
+WEB_FRAMEWORK_ALLOWED = (*FRONT_DOORS, "app.cli", "app.server")
 RUNTIME_NEVER = ("app.services", "app.store", "app.live", *FRONT_DOORS)
 #: The rooms of ``sim`` in import order: each may import those before it, never one after
 #: it; teaching and evaluation stand side by side (neither imports the other).
@@ -108,3 +113,34 @@ def test_sim_and_learning_do_not_import_the_web_stack():
             text = path.read_text()
             for name in banned:
                 assert f"import {name}" not in text and f"from {name}" not in text, path
+
+
+def _web_framework_imports(root: Path, packages: tuple[str, ...]) -> list[str]:
+    return sorted(
+        f"{module} imports {name}"
+        for module, names in external_imports(root, packages).items()
+        if not any(_inside(module, door) for door in WEB_FRAMEWORK_ALLOWED)
+        for name in names
+        if name in WEB_FRAMEWORK
+    )
+
+
+def test_only_the_front_doors_import_the_web_framework():
+    assert _web_framework_imports(ROOT, PACKAGES) == []
+
+
+def test_the_checker_finds_a_web_framework_import(tmp_path):
+    app = tmp_path / "app"
+    for sub in ("api", "services"):
+        (app / sub).mkdir(parents=True)
+        (app / sub / "__init__.py").write_text("")
+    (app / "__init__.py").write_text("")
+    (app / "api" / "routes.py").write_text("from fastapi import APIRouter\n")
+    (app / "services" / "lazy.py").write_text(
+        "def f():\n    from starlette.responses import JSONResponse\n    return JSONResponse\n"
+    )
+    (app / "errors.py").write_text("import fastapi.exceptions\nfrom . import services\n")
+    assert _web_framework_imports(tmp_path, ("app",)) == [
+        "app.errors imports fastapi",
+        "app.services.lazy imports starlette",
+    ]
