@@ -99,7 +99,11 @@ def create_app(settings: Settings, *, store: Store | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        opened = store if store is not None else Store.open(settings.data_dir)
+        opened = (
+            store
+            if store is not None
+            else Store.open(settings.data_dir, max_bytes=settings.max_store_bytes)
+        )
         try:
             st = _build(settings, opened)
         except BaseException:

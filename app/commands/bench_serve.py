@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from app.commands._report import print_figures
+from app.settings import SAMPLE_ENV
 
 DURATION_S = 20.0
 POLL_HZ = 50.0
@@ -58,7 +59,7 @@ def _start_server(
 ) -> tuple[Any, str, int]:
     """``lfd-studio serve [args]`` on free ports, sample session off: (process, its
     URL, the viser port), once it has printed both."""
-    env = {**os.environ, "LFD_STUDIO_SAMPLE": "0", "PYTHONUNBUFFERED": "1"}
+    env = {**os.environ, SAMPLE_ENV: "0", "PYTHONUNBUFFERED": "1"}
     cmd = [sys.executable, "-m", "app.cli", "serve", "--port", "0", "--viser-port", "0", *args]
     with log.open("wb") as out:
         proc = subprocess.Popen(

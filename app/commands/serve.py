@@ -9,24 +9,21 @@ lands). Port 0 picks a free port; the URLs printed are the real ones.
 Off loopback it refuses to start without a token, and says once started that
 the 3-D view's port has no authentication. ``LFD_STUDIO_MAX_STORE_MB`` caps
 the store's size: a write past it is refused with a 503 ``store_full`` (and
-rolled back) instead of filling the disk.
+rolled back) instead of filling the disk. Every rule is :class:`~app.settings.Settings`'
+(a broken one is one line and exit code 2, before the store is touched).
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
-import os
 import signal
 import socket
 import sys
 
 from app.server import create_app
-from app.settings import TOKEN_ENV, Settings
-from app.store import Store, StoreError, resolve_data_dir
-
-#: Optional cap on the store's size [MB] (a positive number).
-MAX_STORE_ENV = "LFD_STUDIO_MAX_STORE_MB"
+from app.settings import Settings, SettingsError, resolve_data_dir
+from app.store import Store, StoreError
 
 
 def _fail(message: str) -> int:
@@ -83,32 +80,20 @@ def main(args: argparse.Namespace) -> int:
     import uvicorn
 
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
-    data_dir = resolve_data_dir(args.data)
-    token = args.token or os.environ.get(TOKEN_ENV) or None
-    settings = Settings(
-        data_dir=data_dir,
-        host=args.host,
-        port=args.port,
-        viser_port=args.viser_port,
-        lite=bool(args.lite),
-        token=token,
-    )
-    if not settings.loopback and token is None:
-        return _fail(
-            f"binding {args.host} (not loopback) needs a token: pass --token or set {TOKEN_ENV}"
+    try:
+        settings = Settings(
+            data_dir=resolve_data_dir(args.data),
+            host=args.host,
+            port=args.port,
+            viser_port=args.viser_port,
+            lite=bool(args.lite),
+            **({"token": args.token} if args.token else {}),
         )
-    for name, port in (("--port", args.port), ("--viser-port", args.viser_port)):
-        if not 0 <= port <= 65535:
-            return _fail(f"{name} must be within [0, 65535], got {port}")
-    max_mb = os.environ.get(MAX_STORE_ENV, "").strip()
+    except SettingsError as exc:
+        return _fail(str(exc))
+    data_dir = settings.data_dir
     try:
-        max_bytes = int(float(max_mb) * 1e6) if max_mb else None
-    except (ValueError, OverflowError):  # not a number, NaN, inf
-        max_bytes = -1
-    if max_bytes is not None and max_bytes <= 0:
-        return _fail(f"{MAX_STORE_ENV} must be a positive number of megabytes, got {max_mb!r}")
-    try:
-        store = Store.open(data_dir, max_bytes=max_bytes)
+        store = Store.open(data_dir, max_bytes=settings.max_store_bytes)
     except StoreError as exc:
         return _fail(str(exc))
     try:

@@ -189,6 +189,7 @@ def main(args: argparse.Namespace) -> int:
     from app.runtime.sweep_run import SweepRun
     from app.runtime.worker_tasks import sweep_model
     from app.services import sweep_report
+    from app.settings import read_ray_address
     from sim import BUILTIN_TASKS
     from sim.experiments.sweep import SweepDesign
     from sim.experiments.task_sweep import design_poses
@@ -219,7 +220,7 @@ def main(args: argparse.Namespace) -> int:
                 cases=cases,
                 on_row=lambda done: on_row(done.row),
                 workers=args.workers,
-                ray_address=args.ray_address,
+                ray_address=args.ray_address or read_ray_address(),
             ),
         )
         backend = args.backend

@@ -4,8 +4,9 @@ Each actor builds its cell once (like a pool worker) and runs
 :func:`app.runtime.worker_tasks.sweep_case`; the model goes to the object
 store once (``ray.put``) and each actor rebuilds it once and keeps its
 reference per jack pose.
-With an address (``ray_address``, else ``$LFD_STUDIO_RAY_ADDRESS``; ``auto``
-as Ray defines it) the sweep joins that cluster, whose nodes must have
+With an address (``ray_address``: the caller's, which defaults to
+``$LFD_STUDIO_RAY_ADDRESS`` through :mod:`app.settings`; ``auto`` as Ray defines it)
+the sweep joins that cluster, whose nodes must have
 lfd-studio installed (``pip install 'lfd-studio[ray]'``); without one a local
 Ray starts for the run and stops after it: the actors are killed at once and the
 cluster's own processes are stopped on a background thread (about 1.4 s, most of
@@ -36,16 +37,12 @@ from sim.errors import InvalidParameter
 from sim.experiments.sweep import Case, error_row
 
 __all__ = [
-    "ADDRESS_ENV",
     "QUEUED_PER_ACTOR",
     "available",
     "local_cluster",
     "run_ray",
     "wait_stopped",
 ]
-
-#: The environment variable naming the Ray cluster to join.
-ADDRESS_ENV = "LFD_STUDIO_RAY_ADDRESS"
 
 _log = logging.getLogger(__name__)
 #: The thread stopping the local Ray of the last run (at most one).
@@ -159,7 +156,7 @@ def _connect(run: SweepRun) -> bool:
     wait_stopped()
     if ray.is_initialized():
         return False
-    address = run.ray_address or os.environ.get(ADDRESS_ENV) or None
+    address = run.ray_address
     if address:
         ray.init(address=address, **_QUIET)
     else:

@@ -5,7 +5,7 @@ then forks every worker of the process's pools. What it holds here, each worker
 starts with: our packages imported, numba's kernels loaded, and the cell built
 (:func:`app.runtime.worker_tasks.warm`), so a worker is ready in a fraction of a
 second instead of importing and building all of that again (about 1.4 s of CPU).
-It takes the workers' niceness first (the first pool's, :data:`~app.runtime.fork_server.NICE_ENV`)
+It takes the workers' niceness first (the first pool's, :data:`~app.settings.WORKER_NICE_ENV`)
 and one BLAS thread, as in every worker
 (:func:`~app.runtime.worker_main.single_threaded_blas`), before numpy loads.
 """
@@ -13,12 +13,11 @@ and one BLAS thread, as in every worker
 from __future__ import annotations
 
 import logging
-import os
 
-from app.runtime.fork_server import NICE_ENV
 from app.runtime.worker_main import nice_to, single_threaded_blas
+from app.settings import read_worker_nice
 
-nice_to(int(os.environ.get(NICE_ENV, "0")))
+nice_to(read_worker_nice())
 single_threaded_blas()
 
 try:

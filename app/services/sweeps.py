@@ -143,7 +143,7 @@ def _execute(
                 on_row=on_row,
                 should_stop=job.stop_event.is_set,
                 pool=st.jobs.workers if backend == "process" else None,
-                ray_address=ray_address,
+                ray_address=ray_address or st.settings.ray_address,
                 nice=None if st.jobs.workers is None else st.jobs.workers.nice,
             ),
         )

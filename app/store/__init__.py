@@ -10,6 +10,7 @@ Example::
         info, demo = store.demonstrations.get(demo_id)
 """
 
+from app.settings import DATA_ENV, DEFAULT_DATA_DIR, resolve_data_dir
 from app.store._schema import SCHEMA_VERSION
 from app.store.errors import (
     AlreadyExists,
@@ -23,7 +24,7 @@ from app.store.errors import (
     StoreUnavailable,
 )
 from app.store.sessions import DEFAULT_TASK, SAMPLE_SESSION
-from app.store.store import DATA_ENV, DB_NAME, DEFAULT_DATA_DIR, Recovery, Store, resolve_data_dir
+from app.store.store import DB_NAME, Recovery, Store
 
 __all__ = [
     "DATA_ENV",

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import errno
 import os
-from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from types import TracebackType
@@ -45,25 +44,9 @@ try:
 except ImportError:  # pragma: no cover - Windows: no lock file, one studio per folder by convention
     fcntl = None  # type: ignore[assignment]
 
-#: Environment variable naming the data folder when ``--data`` is not given.
-DATA_ENV = "LFD_STUDIO_DATA"
-#: Default data folder, relative to the working directory.
-DEFAULT_DATA_DIR = "studio-data"
 #: The database file inside the data folder.
 DB_NAME = "studio.sqlite3"
 LOCK_NAME = "studio.lock"
-
-
-def resolve_data_dir(
-    arg: str | os.PathLike[str] | None = None, environ: Mapping[str, str] | None = None
-) -> Path:
-    """The data folder: ``arg`` (``--data``), else ``$LFD_STUDIO_DATA``, else ``./studio-data``.
-
-    Returns an absolute path; ``~`` is expanded. Nothing is created here.
-    """
-    env = os.environ if environ is None else environ
-    chosen = arg if arg not in (None, "") else env.get(DATA_ENV) or DEFAULT_DATA_DIR
-    return Path(chosen).expanduser().absolute()
 
 
 @dataclass(frozen=True)
@@ -187,7 +170,8 @@ class Store:
         """Open (creating if needed) the store in ``data_dir``; migrate and recover it.
 
         Args:
-            data_dir: the data folder (see :func:`resolve_data_dir`); created if missing.
+            data_dir: the data folder (see :func:`app.settings.resolve_data_dir`);
+                created if missing.
             read_only: open an existing store without writing anything (no
                 lock, no migration, no recovery); writes raise :class:`StoreReadOnly`.
             synchronous: ``"FULL"`` (default, survives power loss) or ``"NORMAL"``.
