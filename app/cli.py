@@ -4,7 +4,9 @@ Every subcommand lives in its own module under :mod:`app.commands` and is
 imported only when it runs, so ``lfd-studio --help`` stays fast. Each handler
 takes the parsed :class:`argparse.Namespace` and returns an exit code.
 Errors from our packages (``ValueError`` subclasses with a readable message)
-become one line on stderr and exit code 2.
+become one line on stderr and exit code 2. An option that takes a value takes the
+next word whatever it starts with (``--fixture-pose -40,25,-28``, as
+``--fixture-pose=-40,25,-28``): :class:`_Parser`.
 """
 
 from __future__ import annotations
@@ -14,6 +16,52 @@ import importlib
 import os
 import sys
 from collections.abc import Sequence
+from typing import Any
+
+
+def _takes_one_value(action: argparse.Action) -> bool:
+    """Whether ``action`` is an option that takes exactly one value (``--out DIR``)."""
+    return bool(action.option_strings) and action.nargs in (None, 1)
+
+
+def _join_values(parser: argparse.ArgumentParser, words: list[str]) -> list[str]:
+    """``words`` with each value-taking option of ``parser`` joined to the word after it
+    when that word starts with a minus sign (``--pose``, ``-40,25`` -> ``--pose=-40,25``),
+    so argparse does not read the value as an unknown option. Stops at ``--`` and at a
+    subcommand, whose own parser joins its words."""
+    options = parser._option_string_actions  # argparse has no public view of these
+    commands: set[str] = set()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            commands.update(action.choices)
+    out: list[str] = []
+    i = 0
+    while i < len(words):
+        word = words[i]
+        if word == "--" or word in commands:
+            return out + words[i:]
+        after = words[i + 1] if i + 1 < len(words) else None
+        action = options.get(word)
+        if action is not None and _takes_one_value(action) and after and after[0] == "-":
+            if after not in options and after != "--":
+                out.append(f"{word}={after}")
+                i += 2
+                continue
+        out.append(word)
+        i += 1
+    return out
+
+
+class _Parser(argparse.ArgumentParser):
+    """An :class:`argparse.ArgumentParser` (and, through ``add_subparsers``, every
+    subcommand's) whose value-taking options take a value that starts with a minus sign
+    (:func:`_join_values`)."""
+
+    def parse_known_args(  # pyright: ignore[reportIncompatibleMethodOverride]
+        self, args: Sequence[str] | None = None, namespace: Any = None
+    ) -> tuple[argparse.Namespace, list[str]]:
+        words = list(sys.argv[1:] if args is None else args)
+        return super().parse_known_args(_join_values(self, words), namespace)
 
 
 def _add_json(p: argparse.ArgumentParser) -> None:
@@ -33,7 +81,7 @@ def _add_task(p: argparse.ArgumentParser, default: str = "rj45") -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="lfd-studio",
         description="LfD Studio: teach, learn and execute an insertion (RJ45, USB-A, pegs, "
         "or a task of your own) by demonstration.",
