@@ -23,11 +23,11 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 import time
 from pathlib import Path
 
 from app.commands._poses import parse_poses
+from app.commands._progress import Progress
 from app.commands._task import cell_of, task_from
 from sim import InvalidParameter
 from sim.cell.fixture import FixturePose, random_fixture_poses
@@ -85,6 +85,8 @@ def main(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     cell = cell_of(task)
     rows, index = [], []
+    bars = Progress(bool(args.json), total=count, unit="demo")
+    bars.start("demonstrations")
     for i in range(count):
         pose = None if poses is None else poses[i % len(poses)]
         demo = synthesize(cell, seed + i, rate, fixture_pose=pose)
@@ -103,15 +105,14 @@ def main(args: argparse.Namespace) -> int:
                 "fixture_pose": {k: round(v, 6) for k, v in demo.fixture_pose.as_mm_deg().items()},
             }
         )
-        if not args.json:
-            fp = demo.fixture_pose
-            print(
-                f"[{i + 1}/{count}] {name}: seed {seed + i}, jack at ({fp.x_mm:g} mm, "
-                f"{fp.y_mm:g} mm, {fp.yaw_deg:g} deg), {demo.duration:.2f} s, "
-                f"{'success' if demo.success else 'FAILED'}",
-                file=sys.stderr,
-                flush=True,
-            )
+        fp = demo.fixture_pose
+        bars.write(
+            f"{name}: seed {seed + i}, jack at ({fp.x_mm:g} mm, {fp.y_mm:g} mm, "
+            f"{fp.yaw_deg:g} deg), {demo.duration:.2f} s, "
+            f"{'success' if demo.success else 'FAILED'}"
+        )
+        bars.advance("demonstrations")
+    bars.close()
     (out / "index.json").write_text(
         json.dumps(
             {

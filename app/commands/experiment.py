@@ -24,9 +24,11 @@ import csv
 import json
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from app.commands._progress import Progress
 from app.commands._task import cell_of, model_task, task_from
 from sim import Task
 from sim.control.reference import Reference
@@ -73,10 +75,15 @@ def _reference(args: argparse.Namespace, quiet: bool) -> tuple[Reference, Task]:
     return reference, task
 
 
-def _progress(quiet: bool, label: str):  # noqa: ANN202
+def _progress(quiet: bool, label: str) -> Callable[[float], None]:
+    """A bar named ``label`` that the experiment's ``progress(fraction)`` moves (none
+    when quiet); it closes when it reaches 100 %."""
+    bars = Progress(quiet)
+
     def report(fraction: float) -> None:
-        if not quiet:
-            print(f"  {label} {fraction:4.0%}", file=sys.stderr, flush=True)
+        bars(label, fraction)
+        if fraction >= 1.0:
+            bars.close()
 
     return report
 

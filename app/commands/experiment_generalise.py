@@ -28,12 +28,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 import time
 from pathlib import Path
 from typing import Any
 
 from app.commands._poses import parse_poses
+from app.commands._progress import Progress
 from app.commands._task import task_from
 from sim.errors import InvalidParameter
 from sim.experiments.generalise_experiment import (
@@ -123,12 +123,10 @@ def main(args: argparse.Namespace) -> int:
         raise InvalidParameter(f"--out must be a folder, but {out} is a file")
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    last = [-1.0]
+    bars = Progress(bool(args.json))
 
     def progress(fraction: float) -> None:
-        if not args.json and (fraction - last[0] >= 0.05 or fraction >= 1.0):
-            last[0] = fraction
-            print(f"  {fraction:4.0%}", file=sys.stderr, flush=True)
+        bars("teach, learn, execute", fraction)
 
     from app.model_io import save_model
 
@@ -143,6 +141,7 @@ def main(args: argparse.Namespace) -> int:
         models=models,
         demos=demos,
     )
+    bars.close()
     result["models"] = files
     result["figure"] = _plot(result, cfg, out / "generalise_poses.png")
     result["wall_s"] = round(time.perf_counter() - t0, 2)

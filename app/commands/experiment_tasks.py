@@ -18,11 +18,11 @@ import argparse
 import datetime
 import json
 import shlex
-import sys
 import time
 from pathlib import Path
 from typing import Any
 
+from app.commands._progress import Progress
 from app.commands._task import task_from
 from sim import BUILTIN_TASKS, InvalidParameter
 from sim.experiments.tasks import CASES, task_experiment
@@ -119,13 +119,15 @@ def main(args: argparse.Namespace) -> int:
         raise InvalidParameter(f"--out must be a folder, but {out} is a file")
     t0 = time.perf_counter()
     rows = []
-    for i, task in enumerate(tasks):
+    with Progress(bool(args.json)) as bars:  # a bar per task
+        for i, task in enumerate(tasks):
 
-        def progress(f: float, i: int = i, name: str = task.name) -> None:
-            if not args.json:
-                print(f"  [{i + 1}/{len(tasks)}] {name} {f:4.0%}", file=sys.stderr, flush=True)
+            def progress(f: float, label: str = f"[{i + 1}/{len(tasks)}] {task.name}") -> None:
+                bars(label, f)
 
-        rows.append(task_experiment(task, seed=args.seed, trials=args.trials, progress=progress))
+            rows.append(
+                task_experiment(task, seed=args.seed, trials=args.trials, progress=progress)
+            )
     wall = time.perf_counter() - t0
     files = []
     if out is not None:

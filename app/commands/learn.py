@@ -23,11 +23,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from pathlib import Path
 from typing import Any
 
+from app.commands._progress import Progress
 from app.model_io import save_model
 from learning import LearnConfig, LearnedModel, NotEnoughDemonstrations, learn
 
@@ -73,21 +73,6 @@ def _quality_summary(model: LearnedModel) -> dict[str, Any]:
     return out
 
 
-def _progress(quiet: bool) -> Any:
-    last: dict[str, float] = {}
-
-    def report(stage: str, fraction: float) -> None:
-        prev = last.get(stage)
-        if quiet or (
-            prev is not None and (fraction - prev < 0.25 and fraction < 1.0 or prev == 1.0)
-        ):
-            return
-        last[stage] = fraction
-        print(f"  {stage:<12} {fraction:4.0%}", file=sys.stderr, flush=True)
-
-    return report
-
-
 def main(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     demos, names, skipped = _load(Path(args.demos))
@@ -96,7 +81,8 @@ def main(args: argparse.Namespace) -> int:
     from app.services.models import task_frames
 
     frames = task_frames(demos, getattr(args, "task_frames", "auto"))
-    model = learn(demos, config=config, progress=_progress(bool(args.json)), frames=frames)
+    with Progress(bool(args.json)) as progress:  # a bar per stage
+        model = learn(demos, config=config, progress=progress, frames=frames)
     t1 = time.perf_counter()
     out = save_model(model, args.out)
     t_save = time.perf_counter() - t1

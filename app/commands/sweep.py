@@ -34,6 +34,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from app.commands._progress import Progress
 from sim.errors import InvalidParameter
 from sim.experiments.sweep_axes import AXES, allowed_axes
 
@@ -101,27 +102,6 @@ def design_from_args(args: argparse.Namespace) -> dict[str, Any]:
         items = (_split(f, "--fixed") for f in args.fixed)
         design["fixed"] = {n: _value(n, s) for n, s in items}
     return design
-
-
-class _Bar:
-    """A one-line progress bar on stderr (a terminal only)."""
-
-    def __init__(self, total: int, enabled: bool) -> None:
-        self.total, self.enabled, self.done, self.t0 = total, enabled, 0, time.perf_counter()
-
-    def step(self) -> None:
-        self.done += 1
-        if not self.enabled:
-            return
-        rate = self.done / max(1e-9, time.perf_counter() - self.t0)
-        filled = int(30 * self.done / self.total)
-        sys.stderr.write(
-            f"\r[{'#' * filled}{'.' * (30 - filled)}] {self.done}/{self.total} cases"
-            f"  {rate:.2f} cases/s"
-        )
-        sys.stderr.flush()
-        if self.done == self.total:
-            sys.stderr.write("\n")
 
 
 def _dry_runs(model: Any, task: Any, poses: list[Any], force_unsafe: bool) -> int:
@@ -204,10 +184,12 @@ def main(args: argparse.Namespace) -> int:
         require()
     cases = design.cases()
     checked = _dry_runs(model, task, design_poses(cases), args.force_unsafe)
-    bar = _Bar(len(design), sys.stderr.isatty() and not args.json and not args.jsonl)
+    quiet = not sys.stderr.isatty() or args.json or args.jsonl
+    bar = Progress(bool(quiet), total=len(design), unit="case")
+    bar.start("cases")
 
     def on_row(row: dict[str, Any]) -> None:
-        bar.step()
+        bar.advance("cases")
         if args.jsonl:
             print(json.dumps(row), flush=True)
 
@@ -227,6 +209,7 @@ def main(args: argparse.Namespace) -> int:
     else:
         rows = _task_rows(args, model, task, cases, on_row)
         backend = "threads"
+    bar.close()
     wall = time.perf_counter() - t0
     out: dict[str, Any] = {
         "design": design.as_dict(),
