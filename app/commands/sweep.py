@@ -34,6 +34,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from app.commands._progress import Progress
 from sim.errors import InvalidParameter
 from sim.experiments.sweep_axes import AXES, allowed_axes
 
@@ -103,27 +104,6 @@ def design_from_args(args: argparse.Namespace) -> dict[str, Any]:
     return design
 
 
-class _Bar:
-    """A one-line progress bar on stderr (a terminal only)."""
-
-    def __init__(self, total: int, enabled: bool) -> None:
-        self.total, self.enabled, self.done, self.t0 = total, enabled, 0, time.perf_counter()
-
-    def step(self) -> None:
-        self.done += 1
-        if not self.enabled:
-            return
-        rate = self.done / max(1e-9, time.perf_counter() - self.t0)
-        filled = int(30 * self.done / self.total)
-        sys.stderr.write(
-            f"\r[{'#' * filled}{'.' * (30 - filled)}] {self.done}/{self.total} cases"
-            f"  {rate:.2f} cases/s"
-        )
-        sys.stderr.flush()
-        if self.done == self.total:
-            sys.stderr.write("\n")
-
-
 def _dry_runs(model: Any, task: Any, poses: list[Any], force_unsafe: bool) -> int:
     """The dry run at each jack pose of the design; the number of poses checked.
 
@@ -185,10 +165,11 @@ def _task_rows(
 def main(args: argparse.Namespace) -> int:
     from app.commands._task import model_task
     from app.model_io import load_model
+    from app.runtime.sweep_backends import run_cases
+    from app.runtime.sweep_run import SweepRun
+    from app.runtime.worker_tasks import sweep_model
     from app.services import sweep_report
-    from app.services.sweep_backends import run_cases
-    from app.services.sweep_run import SweepRun
-    from app.services.worker_tasks import sweep_model
+    from app.settings import read_ray_address
     from sim import BUILTIN_TASKS
     from sim.experiments.sweep import SweepDesign
     from sim.experiments.task_sweep import design_poses
@@ -198,15 +179,17 @@ def main(args: argparse.Namespace) -> int:
     task = model_task(model, getattr(args, "task", None))
     on_backend = task == BUILTIN_TASKS["rj45"]  # the backends' workers hold RJ45 cells
     if args.backend == "ray" and on_backend:
-        from app.services.sweep_ray import require
+        from app.runtime.sweep_ray import require
 
         require()
     cases = design.cases()
     checked = _dry_runs(model, task, design_poses(cases), args.force_unsafe)
-    bar = _Bar(len(design), sys.stderr.isatty() and not args.json and not args.jsonl)
+    quiet = not sys.stderr.isatty() or args.json or args.jsonl
+    bar = Progress(bool(quiet), total=len(design), unit="case")
+    bar.start("cases")
 
     def on_row(row: dict[str, Any]) -> None:
-        bar.step()
+        bar.advance("cases")
         if args.jsonl:
             print(json.dumps(row), flush=True)
 
@@ -219,13 +202,14 @@ def main(args: argparse.Namespace) -> int:
                 cases=cases,
                 on_row=lambda done: on_row(done.row),
                 workers=args.workers,
-                ray_address=args.ray_address,
+                ray_address=args.ray_address or read_ray_address(),
             ),
         )
         backend = args.backend
     else:
         rows = _task_rows(args, model, task, cases, on_row)
         backend = "threads"
+    bar.close()
     wall = time.perf_counter() - t0
     out: dict[str, Any] = {
         "design": design.as_dict(),

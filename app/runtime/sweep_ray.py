@@ -1,11 +1,12 @@
 """The ``ray`` sweep backend: cases as tasks on Ray actors, one actor per CPU.
 
 Each actor builds its cell once (like a pool worker) and runs
-:func:`app.services.worker_tasks.sweep_case`; the model goes to the object
+:func:`app.runtime.worker_tasks.sweep_case`; the model goes to the object
 store once (``ray.put``) and each actor rebuilds it once and keeps its
 reference per jack pose.
-With an address (``ray_address``, else ``$LFD_STUDIO_RAY_ADDRESS``; ``auto``
-as Ray defines it) the sweep joins that cluster, whose nodes must have
+With an address (``ray_address``: the caller's, which defaults to
+``$LFD_STUDIO_RAY_ADDRESS`` through :mod:`app.settings`; ``auto`` as Ray defines it)
+the sweep joins that cluster, whose nodes must have
 lfd-studio installed (``pip install 'lfd-studio[ray]'``); without one a local
 Ray starts for the run and stops after it: the actors are killed at once and the
 cluster's own processes are stopped on a background thread (about 1.4 s, most of
@@ -30,22 +31,18 @@ from collections import deque
 from collections.abc import Iterator
 from typing import Any
 
-from app.services.sweep_run import ATTEMPTS, CaseDone, SweepRun
-from app.services.workers import TaskContext, default_workers
+from app.runtime.sweep_run import ATTEMPTS, CaseDone, SweepRun
+from app.runtime.workers import TaskContext, default_workers
 from sim.errors import InvalidParameter
 from sim.experiments.sweep import Case, error_row
 
 __all__ = [
-    "ADDRESS_ENV",
     "QUEUED_PER_ACTOR",
     "available",
     "local_cluster",
     "run_ray",
     "wait_stopped",
 ]
-
-#: The environment variable naming the Ray cluster to join.
-ADDRESS_ENV = "LFD_STUDIO_RAY_ADDRESS"
 
 _log = logging.getLogger(__name__)
 #: The thread stopping the local Ray of the last run (at most one).
@@ -79,15 +76,15 @@ class _SweepActor:
     """A Ray actor holding one cell (the class is made remote in :func:`run_ray`)."""
 
     def __init__(self) -> None:
-        from app.services import worker_tasks
-        from app.services.worker_main import single_threaded_blas
+        from app.runtime import worker_tasks
+        from app.runtime.worker_main import single_threaded_blas
 
         single_threaded_blas()  # one CPU per actor, as for a pool's worker
         worker_tasks.warm()
         single_threaded_blas()
 
     def run(self, model: Any, case: dict[str, Any]) -> Any:
-        from app.services import worker_tasks
+        from app.runtime import worker_tasks
 
         payload = {"model": model, "case": case}
         return worker_tasks.sweep_case(payload, TaskContext(None, None))
@@ -159,7 +156,7 @@ def _connect(run: SweepRun) -> bool:
     wait_stopped()
     if ray.is_initialized():
         return False
-    address = run.ray_address or os.environ.get(ADDRESS_ENV) or None
+    address = run.ray_address
     if address:
         ray.init(address=address, **_QUIET)
     else:
