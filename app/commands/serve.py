@@ -68,7 +68,7 @@ def _announce(st: object, data_dir: object) -> None:
         lines.append(
             f"  warning: {st.settings.host} is not loopback. The REST API needs the token for "
             "every change, but the 3D view has no authentication: anyone who reaches its port "
-            "can watch and use its panel and gizmo (see README, Security)"
+            "can watch and use its panel and gizmo (see docs/security.md)"
         )
     if st.sample.status != "skipped":
         lines.append("  first start: synthesising the 'sample' session (6 demonstrations)")
