@@ -1,7 +1,8 @@
 """Browser end-to-end fixtures: a real ``lfd-studio serve --lite`` and Debian's Chromium.
 
-* ``studio``: one server process for this folder's tests (package scope: it stops, and
-  Chromium with it, once a worker has run its last browser test), on free ports, with a
+* ``studio``: one server process for this folder's tests, per worker (session scope: a
+  worker that runs browser modules between others keeps it instead of starting a new
+  one, about 6 s each time; idle it sleeps at about 0.03 cores), on free ports, with a
   temporary store and the first-start sample session (six scripted
   demonstrations) switched on; ``studio.url``, ``studio.viser_url``,
   ``studio.http`` (an httpx client), ``studio.log()``.
@@ -92,7 +93,7 @@ class Studio(ServerProcess):
         raise AssertionError(f"timed out after {timeout:.0f} s; last value {value!r}"[:2000])
 
 
-@pytest.fixture(scope="package")
+@pytest.fixture(scope="session")
 def studio(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Studio]:
     root = tmp_path_factory.mktemp("studio")
     s = Studio(root / "data", root / "server.log").start()
