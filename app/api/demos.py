@@ -8,13 +8,14 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Query, Request, status
+from fastapi import APIRouter, Query, Request, Response, status
 from fastapi.concurrency import run_in_threadpool
-from fastapi.responses import JSONResponse, Response
+from fastapi.responses import JSONResponse
 
 from app import limits
 from app.api.deps import StudioDep
 from app.api.paths import id_segment
+from app.api.waiting import ACCEPTED_DOC, DEFAULT_WAIT_S, TimeoutQuery, WaitQuery, answer
 from app.errors import PayloadTooLarge, UnsupportedMediaType
 from app.schemas import SESSION_DEFAULT, DemoOut, JobOut, SynthesizeIn
 from app.services import demo_formats, demos
@@ -104,14 +105,26 @@ async def read_limited(request: Request, limit: int) -> bytes:
     "/synthesize",
     status_code=status.HTTP_202_ACCEPTED,
     response_model=JobOut,
+    responses=ACCEPTED_DOC,
     summary="Synthesise scripted demonstrations in the background",
 )
-def synthesize_demos(st: StudioDep, body: SynthesizeIn | None = None) -> dict[str, Any]:
+def synthesize_demos(
+    st: StudioDep,
+    response: Response,
+    body: SynthesizeIn | None = None,
+    wait: WaitQuery = False,
+    timeout_s: TimeoutQuery = DEFAULT_WAIT_S,
+) -> dict[str, Any]:
     """The scripted human-like demonstrator drives the same haptic path as a person,
-    headless in a worker's own cell (not the live one). Poll ``GET /api/jobs/{id}``;
-    its result lists the new demonstration ids. Every field has a default: no body is
-    ``{}``. 429 ``busy`` when the synthesis lane is full (1 running, 4 waiting)."""
-    return demos.start_synthesis(st, body or SynthesizeIn.model_validate({}))
+    headless in a worker's own cell (not the live one). Poll ``GET /api/jobs/{id}``
+    (``Location``); its result lists the new demonstration ids; ``wait=true`` answers
+    200 with the ended job. Every field has a default: no body is ``{}``. 429 ``busy``
+    when the synthesis lane is full (1 running, 4 waiting)."""
+    job = demos.start_synthesis(st, body or SynthesizeIn.model_validate({}))
+    if wait:
+        job = demos.wait_job(st, job["id"], timeout_s)
+    answer(response, f"/api/jobs/{job['id']}", ended=job["status"] not in ("queued", "running"))
+    return job
 
 
 @router.get(f"/{_ID}", response_model=DemoOut, summary="One demonstration's summary")

@@ -7,14 +7,15 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Query, status
+from fastapi import APIRouter, Query, Response, status
 
 from app.api.deps import StudioDep
 from app.api.paths import id_segment
+from app.api.waiting import ACCEPTED_DOC, DEFAULT_WAIT_S, TimeoutQuery, WaitQuery, answer
 from app.errors import Missing
 from app.schemas import RunOut, VibrationIn
 from app.services import experiments
-from app.services.runs import run_out
+from app.services.runs import run_out, wait_run
 
 #: ``{run_id}``, but not the sibling route ``/vibration`` (405 there, not 422).
 _ID = id_segment("run_id", "vibration")
@@ -26,14 +27,27 @@ router = APIRouter(prefix="/api/experiments", tags=["experiments"])
     "/vibration",
     status_code=status.HTTP_202_ACCEPTED,
     response_model=RunOut,
+    responses=ACCEPTED_DOC,
     summary="Table 1: insertions under vibration (background; returns at once)",
 )
-def vibration(body: VibrationIn, st: StudioDep) -> dict[str, Any]:
+def vibration(
+    body: VibrationIn,
+    st: StudioDep,
+    response: Response,
+    wait: WaitQuery = False,
+    timeout_s: TimeoutQuery = DEFAULT_WAIT_S,
+) -> dict[str, Any]:
     """At each frequency [Hz] with amplitude [mm]: one insertion with admittance control
     and one with impedance only. Poll ``GET /api/experiments/{id}``; the outcome's
     ``rows`` are Table 1 (average Fx, Fy, Fz [N] over the insertion, peak |F| [N],
-    success, stop, classification). 429 ``busy`` while another experiment is running."""
-    return experiments.start_vibration(st, body)
+    success, stop, classification); ``Location`` is ``/api/experiments/{id}``, and
+    ``wait=true`` answers 200 with the ended experiment. 429 ``busy`` while another
+    experiment is running."""
+    out = experiments.start_vibration(st, body)
+    if wait:
+        out = run_out(st, wait_run(st, out["id"], timeout_s))
+    answer(response, f"/api/experiments/{out['id']}", ended=not out["active"])
+    return out
 
 
 @router.get("", response_model=list[RunOut], summary="Experiments, oldest first")

@@ -11,6 +11,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Query, Response, status
 
 from app.api.deps import StudioDep
+from app.api.waiting import ACCEPTED_DOC, DEFAULT_WAIT_S, TimeoutQuery, WaitQuery, answer
 from app.schemas import LearnIn, ModelOut
 from app.services import models
 from app.services.models import model_out
@@ -26,20 +27,36 @@ RateQuery = Annotated[
 @router.post(
     "",
     response_model=ModelOut,
-    status_code=status.HTTP_201_CREATED,
-    responses={202: {"description": "learning in the background (wait: false)"}},
-    summary="Learn a model from demonstrations",
+    status_code=status.HTTP_202_ACCEPTED,
+    responses={201: {"description": "learned (wait=true and it ended in time)"}, **ACCEPTED_DOC},
+    summary="Learn a model from demonstrations (background; returns at once)",
 )
-def create_model(body: LearnIn, st: StudioDep, response: Response) -> dict[str, Any]:
+def create_model(
+    body: LearnIn,
+    st: StudioDep,
+    response: Response,
+    wait: WaitQuery = False,
+    timeout_s: TimeoutQuery = DEFAULT_WAIT_S,
+) -> dict[str, Any]:
     """SMMD-DTW alignment with ``clusters`` phases, GMM with ``components`` Gaussians, GMR
-    reference at 1 kHz; returns the reference (decimated to 50 Hz), its covariance, the
-    expected force, the quality report and the dry-run verdict. 422 for fewer than 2 or
-    repeated ids, or demonstrations the method cannot use (also one longer than
-    ``limits.MAX_SAMPLES`` samples); 404 for unknown ids; 429 ``busy`` when the learning
-    lane is full (1 learning, 4 waiting)."""
+    reference at 1 kHz. Answers 202 at once with the ``learning`` model (``Location``:
+    ``/api/models/{id}``, its job in ``job_id``); poll it until ``ready`` (with the
+    reference decimated to 50 Hz, the covariance, the expected force, the quality report
+    and the dry-run verdict) or ``failed``. ``wait=true`` (or ``wait: true`` in the body)
+    answers 201 with the ready model once learned, within ``timeout_s``. 422 for fewer
+    than 2 or repeated ids, or demonstrations the method cannot use (also one longer
+    than ``limits.MAX_SAMPLES`` samples; with wait, also when learning fails on them);
+    404 for unknown ids; 429 ``busy`` when the learning lane is full (1 learning,
+    4 waiting)."""
     out = models.create_model(st, body)
-    if not body.wait:
-        response.status_code = status.HTTP_202_ACCEPTED
+    if wait or body.wait:
+        out = models.wait_model(st, out["id"], timeout_s)
+    answer(
+        response,
+        f"/api/models/{out['id']}",
+        ended=out["status"] != "learning",
+        ended_status=status.HTTP_201_CREATED,
+    )
     return out
 
 

@@ -7,11 +7,12 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Query, status
+from fastapi import APIRouter, Query, Response, status
 
 from app.api.deps import StudioDep
+from app.api.waiting import ACCEPTED_DOC, DEFAULT_WAIT_S, TimeoutQuery, WaitQuery, answer
 from app.schemas import RunIn, RunOut
-from app.services.runs import run_out
+from app.services.runs import run_out, wait_run
 
 router = APIRouter(prefix="/api/runs", tags=["runs"])
 
@@ -20,13 +21,26 @@ router = APIRouter(prefix="/api/runs", tags=["runs"])
     "",
     status_code=status.HTTP_202_ACCEPTED,
     response_model=RunOut,
+    responses=ACCEPTED_DOC,
     summary="Execute a model (background; returns at once)",
 )
-def start_run(body: RunIn, st: StudioDep) -> dict[str, Any]:
+def start_run(
+    body: RunIn,
+    st: StudioDep,
+    response: Response,
+    wait: WaitQuery = False,
+    timeout_s: TimeoutQuery = DEFAULT_WAIT_S,
+) -> dict[str, Any]:
     """Executes model ``model_id`` with admittance control (or impedance only) under the
-    disturbance. 409 while another run is active or a recording is in progress; 422 when
-    the dry run finds the reference unsafe (unless ``force``) or a value is out of range."""
-    return run_out(st, st.runs.start(body))
+    disturbance; 202 with the ``queued`` run (``Location``: ``/api/runs/{id}``), or with
+    ``wait=true`` 200 with the ended run. 409 while another run is active or a recording
+    is in progress; 422 when the dry run finds the reference unsafe (unless ``force``) or
+    a value is out of range."""
+    info = st.runs.start(body)
+    if wait:
+        info = wait_run(st, info["id"], timeout_s)
+    answer(response, f"/api/runs/{info['id']}", ended=not info["active"])
+    return run_out(st, info)
 
 
 @router.get("", response_model=list[RunOut], summary="Runs and experiments, oldest first")

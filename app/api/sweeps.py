@@ -8,10 +8,11 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Query, status
-from fastapi.responses import JSONResponse, Response
+from fastapi import APIRouter, Query, Response, status
+from fastapi.responses import JSONResponse
 
 from app.api.deps import StudioDep
+from app.api.waiting import ACCEPTED_DOC, DEFAULT_WAIT_S, TimeoutQuery, WaitQuery, answer
 from app.schemas import SweepIn, SweepOut
 from app.services import sweeps
 
@@ -22,15 +23,33 @@ router = APIRouter(prefix="/api/sweeps", tags=["sweeps"])
     "",
     status_code=status.HTTP_202_ACCEPTED,
     response_model=SweepOut,
+    responses=ACCEPTED_DOC,
     summary="Run a model over a design of cases (background; returns at once)",
 )
-def start_sweep(body: SweepIn, st: StudioDep) -> dict[str, Any]:
+def start_sweep(
+    body: SweepIn,
+    st: StudioDep,
+    response: Response,
+    wait: WaitQuery = False,
+    timeout_s: TimeoutQuery = DEFAULT_WAIT_S,
+) -> dict[str, Any]:
     """One headless execution of the model per case: a ``grid`` (every combination of
     each axis' values, a list or ``{min, max, num}``) or ``samples`` seeded ``random``
     draws (``{min, max}`` or a list), with ``fixed`` axes. Poll ``GET /api/sweeps/{id}``.
     422 for a bad design (no axis, an unknown one, a value out of range, over 100,000
-    cases), with what is allowed; 429 while the sweep lane is full."""
-    return sweeps.start_sweep(st, body)
+    cases), with what is allowed; 429 while the sweep lane is full. ``Location`` is
+    ``/api/sweeps/{id}``; ``wait=true`` answers 200 with the ended sweep (no rows)."""
+    return _follow(sweeps.start_sweep(st, body), st, response, wait, timeout_s)
+
+
+def _follow(
+    out: dict[str, Any], st: StudioDep, response: Response, wait: bool, timeout_s: float
+) -> dict[str, Any]:
+    """The sweep ``out`` as a started sweep's answer (waited for with ``wait``)."""
+    if wait:
+        out = sweeps.wait_sweep(st, out["id"], timeout_s)
+    answer(response, f"/api/sweeps/{out['id']}", ended=not out["active"])
+    return out
 
 
 @router.get("", response_model=list[SweepOut], summary="Sweeps, oldest first (without rows)")
@@ -84,7 +103,15 @@ def stop_sweep(sweep_id: int, st: StudioDep) -> dict[str, Any]:
     "/{sweep_id}/resume",
     status_code=status.HTTP_202_ACCEPTED,
     response_model=SweepOut,
+    responses=ACCEPTED_DOC,
     summary="Run the missing cases of a stopped, failed or interrupted sweep",
 )
-def resume_sweep(sweep_id: int, st: StudioDep) -> dict[str, Any]:
-    return sweeps.resume_sweep(st, sweep_id)
+def resume_sweep(
+    sweep_id: int,
+    st: StudioDep,
+    response: Response,
+    wait: WaitQuery = False,
+    timeout_s: TimeoutQuery = DEFAULT_WAIT_S,
+) -> dict[str, Any]:
+    """As ``POST /api/sweeps`` answers (``Location``, ``wait=true``)."""
+    return _follow(sweeps.resume_sweep(st, sweep_id), st, response, wait, timeout_s)

@@ -30,6 +30,7 @@ from app.schemas.base import (  # noqa: F401 - part of this module's API
     Body,
     ErrorOut,
     Finite,
+    Int,
     Out,
     SessionName,
     Vec3,
@@ -237,8 +238,8 @@ class DemoOut(Out):
 
 class SynthesizeIn(Body):
     session: SessionName = SESSION_DEFAULT
-    count: int = Field(6, ge=1, le=MAX_SYNTH, description=f"demonstrations, 1 to {MAX_SYNTH}")
-    seed: int = Field(0, ge=0, le=2**31 - 1, description="seed of the first; then seed+1, ...")
+    count: Int = Field(6, ge=1, le=MAX_SYNTH, description=f"demonstrations, 1 to {MAX_SYNTH}")
+    seed: Int = Field(0, ge=0, le=2**31 - 1, description="seed of the first; then seed+1, ...")
     rate_hz: Finite = Field(
         100.0, ge=RATE_RANGE[0], le=RATE_RANGE[1], description="recording rate [Hz]"
     )
@@ -273,23 +274,25 @@ class LearnIn(Body):
     session: SessionName | None = Field(
         None, description="session of the model (default: that of the first demonstration)"
     )
-    demo_ids: list[int] = Field(
+    demo_ids: list[Int] = Field(
         min_length=2,
         max_length=50,
         json_schema_extra={"uniqueItems": True},
         description="ids of 2 to 50 distinct demonstrations to learn from",
     )
-    clusters: int = Field(
+    clusters: Int = Field(
         10, ge=1, le=MAX_CLUSTERS, description=f"K-means phases, 1 to {MAX_CLUSTERS}"
     )
-    components: int = Field(
+    components: Int = Field(
         12, ge=1, le=MAX_COMPONENTS, description=f"Gaussian components, 1 to {MAX_COMPONENTS}"
     )
     allow_incomplete: bool = Field(
         False, description="also learn from demonstrations marked incomplete"
     )
     wait: bool = Field(
-        True, description="answer when the model is learned (201); false: at once (202)"
+        False,
+        description="the same as ?wait=true: answer when the model is learned (201), "
+        "within timeout_s; false (default): at once (202)",
     )
     task_frames: Literal["auto", "on", "off"] = Field(
         "auto",
@@ -307,6 +310,9 @@ class ModelOut(Out):
     error: str | None
     created: float
     finished: float | None
+    job_id: int | None = Field(
+        None, description="the job that learns it (GET /api/jobs/{id}; while this server runs)"
+    )
     progress: dict[str, Any] | None = Field(None, description="{stage, fraction} while learning")
     summary: dict[str, Any] | None = Field(
         None, description="{samples, duration_s [s], demos, reference (index), timings [s]}"

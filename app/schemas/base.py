@@ -2,12 +2,25 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, Strict
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, Strict
 
 #: A finite JSON number (an integer is one; a boolean or a string is not).
 Finite = Annotated[float, Strict(), Field(allow_inf_nan=False)]
+
+
+def _integral(value: Any) -> Any:
+    """A float with no fractional part as the int it equals; anything else unchanged (the
+    strict int check then refuses it)."""
+    if type(value) is float and value.is_integer():
+        return int(value)
+    return value
+
+
+#: A JSON integer: ``9`` or ``9.0`` (JSON Schema's ``integer`` is any number whose
+#: fractional part is zero), never ``9.5``, ``true`` or ``"9"``.
+Int = Annotated[int, BeforeValidator(_integral)]
 #: Three finite numbers. (``strict=False`` only lets the JSON array become a tuple;
 #: each item stays strict.)
 Vec3 = Annotated[

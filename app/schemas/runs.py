@@ -12,6 +12,7 @@ from app.schemas.base import (
     SHIFT_MM,
     Body,
     Finite,
+    Int,
     Out,
     SessionName,
 )
@@ -96,7 +97,7 @@ def _no_disturbance() -> DisturbanceIn:
 
 
 class RunIn(Body):
-    model_id: int = Field(description="a ready model")
+    model_id: Int = Field(description="a ready model")
     session: SessionName | None = Field(None, description="default: the model's session")
     disturbance: DisturbanceIn = Field(default_factory=_no_disturbance)
     admittance: bool = Field(True, description="admittance control (false: impedance only)")
@@ -148,12 +149,17 @@ class RunOut(Out):
     started: float | None
     finished: float | None
     events: Any = Field(description="the events (GET one run) or their number (lists)")
+    job_id: int | None = Field(
+        None,
+        description="the job that executes it headless (GET /api/jobs/{id}; while this "
+        "server runs); null for a real-time run (the live cell executes it)",
+    )
     live: dict[str, Any] | None = Field(None, description="live evaluation while executing")
     traces: Any = None
 
 
 class VibrationIn(Body):
-    model_id: int = Field(description="a ready model")
+    model_id: Int = Field(description="a ready model")
     session: SessionName | None = Field(None, description="default: the model's session")
     freqs_hz: list[Annotated[Finite, Field(gt=FREQUENCY_HZ[0], le=FREQUENCY_HZ[1])]] = Field(
         default_factory=lambda: [0.5, 1.0, 1.5],
@@ -164,7 +170,7 @@ class VibrationIn(Body):
     amplitude_mm: Finite = Field(
         1.0, gt=AMPLITUDE_MM[0], le=AMPLITUDE_MM[1], description="amplitude [mm], in (0, 5]"
     )
-    trials: int = Field(
+    trials: Int = Field(
         4,
         ge=1,
         le=10,

@@ -6,7 +6,7 @@ from typing import Any, Literal
 
 from pydantic import Field
 
-from app.schemas.base import Body, Finite, Out, SessionName
+from app.schemas.base import Body, Finite, Int, Out, SessionName
 from sim.experiments.sweep_axes import AXES
 
 # -- sweeps (robustness maps over a stored model) -----------------------------------------
@@ -22,7 +22,7 @@ _AXES_TEXT = ", ".join(f"{a.name} {a.allowed()}" for a in AXES.values())
 class SweepIn(Body):
     """A sweep: one headless execution of model ``model_id`` per case of the design."""
 
-    model_id: int = Field(description="a ready model")
+    model_id: Int = Field(description="a ready model")
     session: SessionName | None = Field(None, description="default: the model's session")
     grid: dict[str, Any] | None = Field(
         None,
@@ -32,11 +32,11 @@ class SweepIn(Body):
     random: dict[str, Any] | None = Field(
         None, description="random design: axis -> {min, max} or a list of choices"
     )
-    samples: int | None = Field(
+    samples: Int | None = Field(
         None, ge=1, le=100_000, description="random design: number of seeded cases"
     )
     fixed: dict[str, Any] | None = Field(None, description="axes held at one value")
-    seed: int = Field(0, ge=0, le=2**31 - 1, description="the design's seed")
+    seed: Int = Field(0, ge=0, le=2**31 - 1, description="the design's seed")
     start_s: Finite = Field(
         0.0, ge=0.0, le=60.0, description="skip the reference's first seconds [s]"
     )
@@ -68,6 +68,9 @@ class SweepOut(Out):
     started: float | None
     finished: float | None
     axes: list[str] = Field(description="the swept axes, in design order")
+    job_id: int | None = Field(
+        None, description="the job that runs it (GET /api/jobs/{id}; while this server runs)"
+    )
     rows: list[dict[str, Any]] | None = Field(
         None,
         description="finished cases by index: params, outcome, classification, stop_s [s], "

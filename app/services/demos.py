@@ -131,6 +131,14 @@ def start_synthesis(st: Core, body: SynthesizeIn) -> dict[str, Any]:
     return job.as_dict()
 
 
+def wait_job(st: Core, job_id: int, timeout: float) -> dict[str, Any]:
+    """Job ``job_id`` as the API shows it once it has ended, or after ``timeout`` seconds."""
+    job = st.jobs.get(job_id)
+    assert job is not None, job_id  # just submitted; finished jobs are kept (KEEP_FINISHED)
+    st.jobs.wait(job, timeout)
+    return job.as_dict()
+
+
 def synthesize_into(
     st: Core,
     session_id: int,

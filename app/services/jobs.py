@@ -28,6 +28,7 @@ import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import wait as wait_futures
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -36,7 +37,22 @@ from app.services.workers import WorkerPool
 
 log = logging.getLogger("lfd_studio.jobs")
 
-__all__ = ["Job", "Jobs", "StoreWriter"]
+__all__ = ["Job", "Jobs", "StoreWriter", "wait_until"]
+
+#: How often :func:`wait_until` asks again [s].
+_POLL_S = 0.05
+
+
+def wait_until(ended: Callable[[], bool], timeout: float) -> bool:
+    """Ask ``ended()`` every 50 ms until it is true or ``timeout`` seconds have passed;
+    returns its last answer (for work with no :class:`Job`, e.g. a real-time run)."""
+    deadline = time.monotonic() + max(0.0, timeout)
+    while not ended():
+        left = deadline - time.monotonic()
+        if left <= 0:
+            return False
+        time.sleep(min(_POLL_S, left))
+    return True
 
 
 class StoreWriter:
@@ -254,6 +270,14 @@ class Jobs:
 
     def get(self, job_id: int) -> Job | None:
         return self._jobs.get(job_id)
+
+    @staticmethod
+    def wait(job: Job, timeout: float) -> bool:
+        """Wait until ``job`` has ended (done, failed or cancelled) or ``timeout`` seconds
+        have passed; whether it has ended. Never raises what the job raised."""
+        if job.future is not None:
+            wait_futures([job.future], timeout=max(0.0, timeout))
+        return not job.active and (job.future is None or job.future.done())
 
     def list(self, kind: str | None = None) -> list[Job]:
         with self._lock:

@@ -23,9 +23,6 @@ from app.services.workers import run_task
 from learning import LearnConfig, LearnedModel, LearningError
 from sim.cell.fixture import FixturePose
 
-#: Longest a ``wait: true`` request waits for learning [s].
-LEARN_WAIT_S = 600.0
-
 
 def dry_run_summary(
     model: Any, pose: FixturePose | None = None, task: Any = None
@@ -119,8 +116,10 @@ def model_out(st: Core, info: dict[str, Any], *, rate_hz: float | None = None) -
     meta = info.get("metadata") or {}
     out["task"] = meta.get("assembly_task") or info["params"].get("task") or "rj45"
     job = st.jobs.find("learn", model_id=info["id"])
-    if job is not None and job.active:
-        out["progress"] = {"stage": job.stage, "fraction": round(job.progress, 3)}
+    if job is not None:
+        out["job_id"] = job.id
+        if job.active:
+            out["progress"] = {"stage": job.stage, "fraction": round(job.progress, 3)}
     if meta:
         out["summary"] = {
             k: meta.get(k) for k in ("samples", "duration_s", "demos", "reference", "timings")
@@ -162,10 +161,8 @@ def _decimated(arrays: dict[str, np.ndarray], rate_hz: float) -> dict[str, Any]:
 
 
 def create_model(st: Core, body: LearnIn) -> dict[str, Any]:
-    """Learn a model from stored demonstrations in the "learn" lane.
-
-    With ``body.wait`` it waits for the result (the model with its reference at
-    50 Hz), else it returns the ``learning`` model at once.
+    """Start learning a model from stored demonstrations in the "learn" lane; returns the
+    ``learning`` model at once (its ``job_id`` names the job; :func:`wait_model` waits).
 
     Raises:
         Unprocessable: repeated ids, or demonstrations the method cannot use.
@@ -208,19 +205,31 @@ def create_model(st: Core, body: LearnIn) -> dict[str, Any]:
     with st.control:
         st.jobs.check_room("learn")  # 429 busy: nothing is created when the lane is full
         model_id = st.store.models.create_pending(session_id, ids, params)
-        job = st.jobs.submit(
+        st.jobs.submit(
             "learn",
             lambda job: _learn(st, job, model_id, ids, cfg, body.task_frames),
             ref={"model_id": model_id},
         )
-    if not body.wait:
-        return model_out(st, st.store.models.get(model_id))
-    assert job.future is not None
-    try:
-        job.future.result(LEARN_WAIT_S)
-    except LearningError as exc:
-        raise type(exc)(f"{exc} (model {model_id} is marked failed)") from exc
-    return model_out(st, st.store.models.get(model_id), rate_hz=50.0)
+    return model_out(st, st.store.models.get(model_id))
+
+
+def wait_model(st: Core, model_id: int, timeout: float) -> dict[str, Any]:
+    """Model ``model_id`` once its learning has ended (ready: with its reference at 50 Hz)
+    or after ``timeout`` seconds (still ``learning``).
+
+    Raises:
+        LearningError: learning failed on the demonstrations (the model is marked failed);
+            whatever else the learning job raised.
+    """
+    job = st.jobs.find("learn", model_id=model_id)
+    if job is not None and st.jobs.wait(job, timeout) and job.future is not None:
+        exc = job.future.exception()
+        if isinstance(exc, LearningError):
+            raise type(exc)(f"{exc} (model {model_id} is marked failed)") from exc
+        if exc is not None:
+            raise exc
+    info = st.store.models.get(model_id)
+    return model_out(st, info, rate_hz=50.0 if info["status"] == "ready" else None)
 
 
 def load_model(st: Core, model_id: int) -> tuple[dict[str, Any], LearnedModel]:

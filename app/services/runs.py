@@ -22,7 +22,7 @@ import numpy as np
 from app.errors import Conflict
 from app.schemas import RunIn
 from app.services.core import Core
-from app.services.jobs import Job
+from app.services.jobs import Job, wait_until
 from app.services.models import dry_run_summary, load_model
 from app.services.tasks import check_model_task, session_task
 from app.services.workers import run_task
@@ -282,6 +282,12 @@ def _outcome(result: ExecutionResult) -> dict[str, Any]:
     return {k: v for k, v in result.summary.items() if k != "events"}
 
 
+def wait_run(st: Core, run_id: int, timeout: float) -> dict[str, Any]:
+    """Run (or experiment) ``run_id`` once it has ended, or after ``timeout`` seconds."""
+    wait_until(lambda: not st.store.runs.get(run_id)["active"], timeout)
+    return st.store.runs.get(run_id)
+
+
 def run_out(
     st: Core, info: dict[str, Any], *, detail: bool = False, stride: int = 1
 ) -> dict[str, Any]:
@@ -296,6 +302,8 @@ def run_out(
         job = st.jobs.find("run", run_id=info["id"]) or st.jobs.find(
             "experiment", run_id=info["id"]
         )
+        if job is not None:
+            out["job_id"] = job.id
         if job is not None and job.active:
             out["live"] = {"phase": job.stage, "progress": job.progress}
             out["progress"] = max(float(info["progress"]), job.progress)

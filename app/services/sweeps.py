@@ -17,7 +17,7 @@ from typing import Any
 from app.errors import Conflict
 from app.schemas import SweepIn
 from app.services.core import Core
-from app.services.jobs import Job
+from app.services.jobs import Job, wait_until
 from app.services.models import load_model
 from app.services.sweep_backends import run_cases
 from app.services.sweep_report import axes_of, to_csv
@@ -32,8 +32,10 @@ __all__ = ["resume_sweep", "start_sweep", "stop_sweep", "sweep_csv", "sweep_out"
 
 def sweep_out(st: Core, info: dict[str, Any], *, rows: bool = False) -> dict[str, Any]:
     """A sweep as the API shows it: with its rows (by case index) when ``rows``."""
-    del st
     out = {**info, "axes": axes_of(info["design"])}
+    job = st.jobs.find("sweep", sweep_id=info["id"])
+    if job is not None:
+        out["job_id"] = job.id
     out["design"] = {k: v for k, v in info["design"].items() if k != "ray_address"}
     out["task"] = info["design"].get("task", "rj45")
     out["rows"] = None
@@ -47,6 +49,12 @@ def get_sweep(st: Core, sweep_id: int, *, rows: bool = True) -> dict[str, Any]:
     if rows:
         info["rows"] = st.store.sweeps.rows(sweep_id)
     return sweep_out(st, info, rows=rows)
+
+
+def wait_sweep(st: Core, sweep_id: int, timeout: float) -> dict[str, Any]:
+    """Sweep ``sweep_id`` (without rows) once it has ended, or after ``timeout`` seconds."""
+    wait_until(lambda: not st.store.sweeps.get(sweep_id)["active"], timeout)
+    return get_sweep(st, sweep_id, rows=False)
 
 
 def sweep_csv(st: Core, sweep_id: int) -> str:

@@ -196,7 +196,8 @@ def small_model(http: Any, seed: int) -> tuple[list[int], int]:
     small model from them (6 phases, 8 components); ``(demo_ids, model_id)``."""
     job = http.post("/api/demos/synthesize", json={"count": 2, "seed": seed}).json()
     demo_ids = wait_job(http, job["id"])["result"]["demo_ids"]
-    r = http.post("/api/models", json={"demo_ids": demo_ids, "clusters": 6, "components": 8})
+    learn = {"demo_ids": demo_ids, "clusters": 6, "components": 8}
+    r = http.post("/api/models", json=learn, params={"wait": "true"})
     assert r.status_code == 201 and r.json()["status"] == "ready", r.text
     return demo_ids, int(r.json()["id"])
 

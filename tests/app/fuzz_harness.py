@@ -59,13 +59,16 @@ class Bounded:
       the schema allows the one it replaces).
     * A DELETE of a seeded demonstration gets 409 ``conflict`` (documented) without
       reaching the app: the seeded rows stay.
-    * Every answer's method, path, status and headers are logged for the asserts.
+    * Every answer's method, path, status and headers are logged for the asserts, and
+      how long each request took to answer (:attr:`seconds`, the same order).
     """
 
     def __init__(self, app: Any) -> None:
         self.app = app
         self.kept: set[int] = set()
         self.log: list[tuple[str, str, int, dict[str, str]]] = []
+        #: Per logged answer: seconds from the request to its response's start.
+        self.seconds: list[float] = []
 
     async def __call__(self, scope: dict[str, Any], receive: Any, send: Any) -> None:
         if scope["type"] == "lifespan":  # the fixture runs the app's own lifespan
@@ -83,16 +86,17 @@ class Bounded:
             if tail.isdigit() and int(tail) in self.kept and _authorised(scope):
                 await _conflict(send, f"demonstration {tail} is kept by the fuzz test")
                 self.log.append((method, path, 409, {}))
+                self.seconds.append(0.0)
                 return
         if method == "POST" and path in _BOUNDS:
             receive = await _bounded_body(receive, _BOUNDS[path])
-        status: list[int] = []
+        started = time.perf_counter()
 
         async def logged(message: dict[str, Any]) -> None:
             if message["type"] == "http.response.start":
-                status.append(message["status"])
                 headers = {k.decode().lower(): v.decode() for k, v in message.get("headers", [])}
                 self.log.append((method, path, message["status"], headers))
+                self.seconds.append(time.perf_counter() - started)
             await send(message)
 
         await self.app(scope, receive, logged)
@@ -256,7 +260,7 @@ def snapshot(store: Any) -> dict[str, Any]:
     }
 
 
-def _config(fz: Fuzz, headers: dict[str, str]) -> SchemathesisConfig:
+def _config(fz: Fuzz, headers: dict[str, str], seed: int) -> SchemathesisConfig:
     pins = fz.pins
     parameters: dict[str, Any] = {}
     for name in pins:
@@ -267,7 +271,7 @@ def _config(fz: Fuzz, headers: dict[str, str]) -> SchemathesisConfig:
     dictionaries["session"] = {"values": [SEED_SESSION]}
     return SchemathesisConfig.from_dict(
         {
-            "seed": SEED,
+            "seed": seed,
             "workers": 1,
             "continue-on-failure": True,
             "headers": headers,
@@ -287,17 +291,20 @@ class Report:
         self.cases: Counter[str] = Counter()
         self.failures: list[str] = []
         self.statuses: Counter[int] = Counter()
+        #: The slowest answers: (seconds, method, path, status), slowest first.
+        self.slowest: list[tuple[float, str, str, int]] = []
 
     def text(self, name: str) -> str:
         lines = [f"{name}: cases per phase {dict(self.cases)}; statuses {dict(self.statuses)}"]
+        lines += [f"slowest: {s:.3f} s {m} {p} -> {c}" for s, m, p, c in self.slowest[:5]]
         lines += sorted(set(self.failures))[:40]
         return "\n".join(lines)
 
 
-def _engine(fz: Fuzz, headers: dict[str, str]) -> Report:
+def _engine(fz: Fuzz, headers: dict[str, str], seed: int = SEED) -> Report:
     """One ``st run``: probing, then the coverage, fuzzing and stateful phases."""
     schema = schemathesis.openapi.from_asgi(
-        "/openapi.json", fz.bounded, config=_config(fz, headers)
+        "/openapi.json", fz.bounded, config=_config(fz, headers, seed)
     )
     report = Report()
     start = len(fz.bounded.log)
@@ -319,6 +326,8 @@ def _engine(fz: Fuzz, headers: dict[str, str]) -> Report:
         elif isinstance(event, events.FatalError | events.Interrupted):
             report.failures.append(f"[fatal] {event!r}")
     report.statuses.update(status for _, _, status, _ in fz.bounded.log[start:])
+    timed = zip(fz.bounded.seconds[start:], fz.bounded.log[start:], strict=True)
+    report.slowest = sorted(((s, m, p, c) for s, (m, p, c, _) in timed), reverse=True)[:20]
     return report
 
 

@@ -202,7 +202,8 @@ def test_unsafe_reference_is_refused_unless_forced(inproc, trained):
         r = client.post("/api/demos", json=data, params={"name": "through the wall"})
         assert r.status_code == 201, r.text
         ids.append(r.json()["id"])
-    r = client.post("/api/models", json={"demo_ids": ids, "clusters": 6, "components": 8})
+    learn = {"demo_ids": ids, "clusters": 6, "components": 8}
+    r = client.post("/api/models", json=learn, params={"wait": "true"})
     assert r.status_code == 201, r.text
     model = r.json()
     assert model["dry_run"]["safe"] is False and model["dry_run"]["reasons"]

@@ -255,7 +255,9 @@ def test_first_start_adds_a_sample_session_a_newcomer_can_use(fresh_app):
     demos = client.get("/api/demos", params={"session": "sample"}).json()
     assert len(demos) == 6 and all(d["complete"] for d in demos)
     assert [d["seed"] for d in demos] == list(range(6))
-    r = client.post("/api/models", json={"demo_ids": [d["id"] for d in demos]})
+    r = client.post(
+        "/api/models", json={"demo_ids": [d["id"] for d in demos]}, params={"wait": "true"}
+    )
     assert r.status_code == 201, r.text
     run = client.post("/api/runs", json={"model_id": r.json()["id"], "realtime": False}).json()
     assert wait_run(client, run["id"], timeout=60)["status"] == "succeeded"

@@ -59,7 +59,8 @@ def test_full_loop_through_rest_and_restart(server, tmp_path):
     assert {d["id"] for d in demos} == {taught["id"], *demo_ids}
     assert all(d["complete"] and d["success"] for d in demos if d["id"] in demo_ids)
 
-    r = http.post("/api/models", json={"demo_ids": demo_ids, "clusters": 10, "components": 12})
+    learn = {"demo_ids": demo_ids, "clusters": 10, "components": 12}
+    r = http.post("/api/models", json=learn, params={"wait": "true"})
     assert r.status_code == 201, r.text
     model = r.json()
     assert model["status"] == "ready" and model["dry_run"]["safe"]

@@ -52,7 +52,8 @@ def square(app_client: tuple[Any, Any]) -> dict[str, Any]:
         "/api/demos/synthesize", json={"session": "square", "count": 2, "seed": 3}
     ).json()
     demo_ids = wait_job(client, job["id"], timeout=300)["result"]["demo_ids"]
-    r = client.post("/api/models", json={"demo_ids": demo_ids, "clusters": 6, "components": 8})
+    learn = {"demo_ids": demo_ids, "clusters": 6, "components": 8}
+    r = client.post("/api/models", json=learn, params={"wait": "true"})
     assert r.status_code == 201, r.text
     return {"session": session, "demo_ids": demo_ids, "model": r.json()}
 

@@ -22,8 +22,10 @@ def taught(inproc):
         "/api/demos/synthesize", json={"count": 6, "seed": 20, "fixture_poses": TAUGHT}
     ).json()
     ids = wait_job(client, job["id"], 300)["result"]["demo_ids"]
-    tp = client.post("/api/models", json={"demo_ids": ids})
-    plain = client.post("/api/models", json={"demo_ids": ids, "task_frames": "off"})
+    tp = client.post("/api/models", json={"demo_ids": ids}, params={"wait": "true"})
+    plain = client.post(
+        "/api/models", json={"demo_ids": ids, "task_frames": "off"}, params={"wait": "true"}
+    )
     assert tp.status_code == plain.status_code == 201, (tp.text, plain.text)
     yield {"ids": ids, "tp": tp.json(), "plain": plain.json()}
     assert client.put("/api/fixture", json={}).status_code == 200

@@ -61,7 +61,7 @@ def test_sigkill_mid_work_loses_nothing_committed(server):
     job = http.post("/api/demos/synthesize", json={"session": "kept", "count": 2, "seed": 7})
     demo_ids = wait_job(http, job.json()["id"])["result"]["demo_ids"]
     learn = {"demo_ids": demo_ids, "clusters": 6, "components": 8}
-    model = http.post("/api/models", json=learn).json()
+    model = http.post("/api/models", json=learn, params={"wait": "true"}).json()
     assert model["status"] == "ready", model
     run = http.post("/api/runs", json={"model_id": model["id"], "realtime": False}).json()
     assert not wait_run(http, run["id"])["active"]
@@ -122,7 +122,7 @@ def test_sigkill_mid_work_loses_nothing_committed(server):
     assert http3.get(f"/api/demos/{demo_id}").json()["status"] == "incomplete"
     assert rest_snapshot(http3, ids) == committed
     # Nothing stuck: learning and a run work at once.
-    again = http3.post("/api/models", json=learn).json()
+    again = http3.post("/api/models", json=learn, params={"wait": "true"}).json()
     assert again["status"] == "ready", again
     r = http3.post("/api/runs", json={"model_id": again["id"], "realtime": False})
     assert r.status_code == 202 and not wait_run(http3, r.json()["id"])["active"]

@@ -76,7 +76,7 @@ def _seed(fz: Fuzz) -> None:
     assert job["status"] == "done", job
     demo_ids = job["result"]["demo_ids"]
     body = {"demo_ids": demo_ids, "clusters": 6, "components": 8}
-    model = c.post("/api/models", json=body, headers=AUTH).json()
+    model = c.post("/api/models", json=body, headers=AUTH, params={"wait": "true"}).json()
     assert model["status"] == "ready", model
     r = c.post("/api/runs", json={"model_id": model["id"], "realtime": False}, headers=AUTH)
     assert r.status_code == 202, r.text

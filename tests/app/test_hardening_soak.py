@@ -123,7 +123,7 @@ def test_soak_viewers_polling_and_learn_execute_cycles(server):
     t0 = time.monotonic()
     try:
         while time.monotonic() - t0 < SOAK_S and len(rss) < MAX_CYCLES:
-            model = http.post("/api/models", json=learn)
+            model = http.post("/api/models", json=learn, params={"wait": "true"})
             assert model.status_code == 201 and model.json()["status"] == "ready", model.text
             r = http.post("/api/runs", json={"model_id": model.json()["id"], "realtime": False})
             assert r.status_code == 202, r.text

@@ -140,8 +140,7 @@ def learns(studio: Studio, demo: dict[str, Any]) -> dict[str, Any]:
     other = next(
         d["id"] for d in sample if d["name"].startswith("scripted") and d["id"] != demo["id"]
     )
-    r = studio.http.post(
-        "/api/models", json={"demo_ids": [demo["id"], other], "clusters": 6, "components": 8}
-    )
+    learn = {"demo_ids": [demo["id"], other], "clusters": 6, "components": 8}
+    r = studio.http.post("/api/models", json=learn, params={"wait": "true"})
     assert r.status_code == 201 and r.json()["status"] == "ready", r.text
     return r.json()

@@ -51,7 +51,7 @@ def _ready_model(studio: Studio) -> int:
     if ready:
         return ready[-1]["id"]
     ids = [d["id"] for d in _sample_demos(studio)]
-    r = studio.http.post("/api/models", json={"demo_ids": ids})
+    r = studio.http.post("/api/models", json={"demo_ids": ids}, params={"wait": "true"})
     assert r.status_code == 201, r.text
     return r.json()["id"]
 
