@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import Field
+from pydantic import ConfigDict, Field, WithJsonSchema
 
 from app.schemas.base import Body, Finite, Int, Out, SessionName
+from app.schemas.sweep_design import DESIGN_ONE_OF, FIXED_SCHEMA, GRID_SCHEMA, RANDOM_SCHEMA
 from sim.experiments.sweep_axes import AXES
 
 # -- sweeps (robustness maps over a stored model) -----------------------------------------
@@ -20,22 +21,30 @@ _AXES_TEXT = ", ".join(f"{a.name} {a.allowed()}" for a in AXES.values())
 
 
 class SweepIn(Body):
-    """A sweep: one headless execution of model ``model_id`` per case of the design."""
+    """A sweep: one headless execution of model ``model_id`` per case of the design:
+    exactly one of ``grid`` or ``random`` (a random design with ``samples``, a grid
+    without). Beyond the schema (422 ``invalid_parameter``): a random range's max is at
+    least its min, an axis is not both swept and fixed, a case is a vibration or a
+    shift (not both), and the design has at most 100,000 cases."""
+
+    model_config = ConfigDict(json_schema_extra={"oneOf": DESIGN_ONE_OF})
 
     model_id: Int = Field(description="a ready model")
     session: SessionName | None = Field(None, description="default: the model's session")
-    grid: dict[str, Any] | None = Field(
+    grid: Annotated[dict[str, Any] | None, WithJsonSchema(GRID_SCHEMA)] = Field(
         None,
         description="grid design: axis -> list of values, or {min, max, num}; every "
         f"combination is a case (axes: {_AXES_TEXT})",
     )
-    random: dict[str, Any] | None = Field(
+    random: Annotated[dict[str, Any] | None, WithJsonSchema(RANDOM_SCHEMA)] = Field(
         None, description="random design: axis -> {min, max} or a list of choices"
     )
     samples: Int | None = Field(
         None, ge=1, le=100_000, description="random design: number of seeded cases"
     )
-    fixed: dict[str, Any] | None = Field(None, description="axes held at one value")
+    fixed: Annotated[dict[str, Any] | None, WithJsonSchema(FIXED_SCHEMA)] = Field(
+        None, description="axes held at one value"
+    )
     seed: Int = Field(0, ge=0, le=2**31 - 1, description="the design's seed")
     start_s: Finite = Field(
         0.0, ge=0.0, le=60.0, description="skip the reference's first seconds [s]"

@@ -63,7 +63,12 @@ def from_json(obj: Any) -> Demonstration:
         )
     if obj.get("format", FORMAT) != FORMAT:
         raise InvalidDemonstration(f"format must be {FORMAT!r}, got {obj.get('format')!r}")
-    meta = obj.get("metadata", {})
+    meta = obj.get("metadata")
+    if not isinstance(meta, dict) or "rate" not in meta:
+        raise InvalidDemonstration(
+            'a demonstration JSON needs its "metadata" with the recording "rate" [Hz] '
+            "(as GET /api/demos/{id}/data writes it)"
+        )
     arrays: dict[str, np.ndarray] = {}
     for name, value in obj["arrays"].items():
         if name not in ARRAY_FIELDS:
@@ -100,14 +105,16 @@ def json_schema() -> dict[str, Any]:
     }
     return {
         "type": "object",
-        "required": ["arrays"],
+        "required": ["metadata", "arrays"],
         "additionalProperties": True,
         "properties": {
             "format": {"const": FORMAT},
             "metadata": {
                 "type": "object",
+                "required": ["rate"],
                 "properties": meta_types,
-                "description": "default rate: 1 / the median step of t",
+                "description": "the recording rate is required (a CSV without its metadata "
+                "line takes 1 / the median step of t)",
             },
             "arrays": {
                 "type": "object",

@@ -316,6 +316,8 @@ def grid_values(axis: Axis, spec: object) -> tuple[Value, ...]:
                 + f"; got {dict(spec)!r}"
             )
         num = spec["num"]
+        if isinstance(num, float) and num.is_integer():
+            num = int(num)  # JSON's 9.0 is the integer 9
         if isinstance(num, bool) or not isinstance(num, int) or not 1 <= num <= MAX_AXIS_VALUES:
             raise InvalidParameter(f"{axis.name}: num must be an integer in [1, {MAX_AXIS_VALUES}]")
         lo, hi = axis.check(spec["min"]), axis.check(spec["max"])

@@ -6,9 +6,11 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 import time
 from collections import Counter
 from typing import Any
+from urllib.parse import parse_qsl, urlencode
 
 import pytest
 
@@ -55,8 +57,11 @@ class Bounded:
 
     * A schema-valid request that starts background work is made small: synthesis
       ``count: 1``, learning ``wait: false`` with at most 6 clusters / 8 components,
-      a headless run, a one-frequency experiment (each value is replaced only when
-      the schema allows the one it replaces).
+      a headless run, a one-frequency experiment, a sweep of at most two values per
+      axis and two random samples (each value is replaced only when the schema allows
+      the one it replaces; a sweep only when its whole body is schema-valid), and
+      ``?wait=true`` on any of them becomes ``wait=false``: the answers are the
+      never-blocking ones, and the fuzzer's work stays short.
     * A DELETE of a seeded demonstration gets 409 ``conflict`` (documented) without
       reaching the app: the seeded rows stay.
     * Every answer's method, path, status and headers are logged for the asserts, and
@@ -88,6 +93,8 @@ class Bounded:
                 self.log.append((method, path, 409, {}))
                 self.seconds.append(0.0)
                 return
+        if method == "POST" and (path in _BOUNDS or _RESUME.fullmatch(path)):
+            scope = {**scope, "query_string": _no_wait(scope.get("query_string", b""))}
         if method == "POST" and path in _BOUNDS:
             receive = await _bounded_body(receive, _BOUNDS[path])
         started = time.perf_counter()
@@ -147,12 +154,45 @@ def _experiment(body: dict[str, Any]) -> None:
         body["freqs_hz"] = [1.0]
 
 
+def _sweep(body: dict[str, Any]) -> None:
+    if not _SWEEP_VALID(body):
+        return
+    if _is_int(body.get("samples")):
+        body["samples"] = min(body["samples"], 2)
+    for spec in (body.get("grid") or {}).values():
+        if isinstance(spec, list):
+            del spec[2:]
+        elif isinstance(spec, dict):
+            spec["num"] = min(spec["num"], 2)
+
+
+def _sweep_validator() -> Any:
+    from jsonschema import Draft202012Validator
+
+    from app.schemas import SweepIn
+
+    return Draft202012Validator(SweepIn.model_json_schema()).is_valid
+
+
+_SWEEP_VALID = _sweep_validator()
+_RESUME = re.compile(r"/api/sweeps/[^/]+/resume")
+#: Query values FastAPI reads as true (pydantic's lax booleans).
+_TRUE = {"1", "on", "t", "true", "y", "yes"}
+
 _BOUNDS = {
     "/api/demos/synthesize": _synth,
     "/api/models": _learn,
     "/api/runs": _run,
     "/api/experiments/vibration": _experiment,
+    "/api/sweeps": _sweep,
 }
+
+
+def _no_wait(query: bytes) -> bytes:
+    """``query`` with ``wait`` set to false where it asks to wait (other values stay)."""
+    pairs = parse_qsl(query.decode("latin-1"), keep_blank_values=True)
+    kept = [(k, "false" if k == "wait" and v.lower() in _TRUE else v) for k, v in pairs]
+    return urlencode(kept).encode("latin-1")
 
 
 async def _bounded_body(receive: Any, bound: Any) -> Any:
@@ -214,6 +254,9 @@ class Fuzz:
             self.client.post("/api/recordings/stop", headers=AUTH)
         if st.runs.active is not None:
             self.client.post(f"/api/runs/{st.runs.active}/stop", headers=AUTH)
+        for sweep in st.store.sweeps.list():
+            if sweep["active"]:
+                self.client.post(f"/api/sweeps/{sweep['id']}/stop", headers=AUTH)
         deadline = time.monotonic() + timeout
         while any(j.active for j in st.jobs.list()) or st.runs.active is not None:
             assert time.monotonic() < deadline, [j.as_dict() for j in st.jobs.list() if j.active]
