@@ -70,7 +70,11 @@ def get_sweep(
     return sweeps.get_sweep(st, sweep_id, rows=rows)
 
 
-@router.get("/{sweep_id}/data", summary="A sweep's finished cases as CSV or JSON")
+@router.get(
+    "/{sweep_id}/data",
+    summary="A sweep's finished cases as CSV or JSON",
+    responses={200: {"content": {"text/csv": {}, "application/json": {}}}},
+)
 def sweep_data(
     sweep_id: int,
     st: StudioDep,
