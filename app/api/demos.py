@@ -15,7 +15,7 @@ from fastapi.responses import JSONResponse
 from app import limits
 from app.api.deps import StudioDep
 from app.api.paths import id_segment
-from app.api.waiting import ACCEPTED_DOC, DEFAULT_WAIT_S, TimeoutQuery, WaitQuery, answer
+from app.api.waiting import DEFAULT_WAIT_S, TimeoutQuery, WaitQuery, answer, started
 from app.errors import PayloadTooLarge, UnsupportedMediaType
 from app.schemas import SESSION_DEFAULT, DemoOut, JobOut, SynthesizeIn
 from app.services import demo_formats, demos
@@ -105,7 +105,7 @@ async def read_limited(request: Request, limit: int) -> bytes:
     "/synthesize",
     status_code=status.HTTP_202_ACCEPTED,
     response_model=JobOut,
-    responses=ACCEPTED_DOC,
+    responses=started(JobOut),
     summary="Synthesise scripted demonstrations in the background",
 )
 def synthesize_demos(
@@ -123,7 +123,8 @@ def synthesize_demos(
     job = demos.start_synthesis(st, body or SynthesizeIn.model_validate({}))
     if wait:
         job = demos.wait_job(st, job["id"], timeout_s)
-    answer(response, f"/api/jobs/{job['id']}", ended=job["status"] not in ("queued", "running"))
+    ended = job["status"] not in ("queued", "running")
+    answer(response, f"/api/jobs/{job['id']}", waited=wait, ended=ended)
     return job
 
 

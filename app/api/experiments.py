@@ -11,7 +11,7 @@ from fastapi import APIRouter, Query, Response, status
 
 from app.api.deps import StudioDep
 from app.api.paths import id_segment
-from app.api.waiting import ACCEPTED_DOC, DEFAULT_WAIT_S, TimeoutQuery, WaitQuery, answer
+from app.api.waiting import DEFAULT_WAIT_S, TimeoutQuery, WaitQuery, answer, started
 from app.errors import Missing
 from app.schemas import RunOut, VibrationIn
 from app.services import experiments
@@ -27,7 +27,7 @@ router = APIRouter(prefix="/api/experiments", tags=["experiments"])
     "/vibration",
     status_code=status.HTTP_202_ACCEPTED,
     response_model=RunOut,
-    responses=ACCEPTED_DOC,
+    responses=started(RunOut),
     summary="Table 1: insertions under vibration (background; returns at once)",
 )
 def vibration(
@@ -46,7 +46,7 @@ def vibration(
     out = experiments.start_vibration(st, body)
     if wait:
         out = run_out(st, wait_run(st, out["id"], timeout_s))
-    answer(response, f"/api/experiments/{out['id']}", ended=not out["active"])
+    answer(response, f"/api/experiments/{out['id']}", waited=wait, ended=not out["active"])
     return out
 
 

@@ -11,7 +11,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Query, Response, status
 
 from app.api.deps import StudioDep
-from app.api.waiting import ACCEPTED_DOC, DEFAULT_WAIT_S, TimeoutQuery, WaitQuery, answer
+from app.api.waiting import DEFAULT_WAIT_S, TimeoutQuery, WaitQuery, answer, started
 from app.schemas import LearnIn, ModelOut
 from app.services import models
 from app.services.models import model_out
@@ -28,7 +28,7 @@ RateQuery = Annotated[
     "",
     response_model=ModelOut,
     status_code=status.HTTP_202_ACCEPTED,
-    responses={201: {"description": "learned (wait=true and it ended in time)"}, **ACCEPTED_DOC},
+    responses=started(ModelOut, status.HTTP_201_CREATED),
     summary="Learn a model from demonstrations (background; returns at once)",
 )
 def create_model(
@@ -49,11 +49,13 @@ def create_model(
     404 for unknown ids; 429 ``busy`` when the learning lane is full (1 learning,
     4 waiting)."""
     out = models.create_model(st, body)
-    if wait or body.wait:
+    waited = wait or body.wait
+    if waited:
         out = models.wait_model(st, out["id"], timeout_s)
     answer(
         response,
         f"/api/models/{out['id']}",
+        waited=waited,
         ended=out["status"] != "learning",
         ended_status=status.HTTP_201_CREATED,
     )

@@ -10,7 +10,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Query, Response, status
 
 from app.api.deps import StudioDep
-from app.api.waiting import ACCEPTED_DOC, DEFAULT_WAIT_S, TimeoutQuery, WaitQuery, answer
+from app.api.waiting import DEFAULT_WAIT_S, TimeoutQuery, WaitQuery, answer, started
 from app.schemas import RunIn, RunOut
 from app.services.runs import run_out, wait_run
 
@@ -21,7 +21,7 @@ router = APIRouter(prefix="/api/runs", tags=["runs"])
     "",
     status_code=status.HTTP_202_ACCEPTED,
     response_model=RunOut,
-    responses=ACCEPTED_DOC,
+    responses=started(RunOut),
     summary="Execute a model (background; returns at once)",
 )
 def start_run(
@@ -39,7 +39,7 @@ def start_run(
     info = st.runs.start(body)
     if wait:
         info = wait_run(st, info["id"], timeout_s)
-    answer(response, f"/api/runs/{info['id']}", ended=not info["active"])
+    answer(response, f"/api/runs/{info['id']}", waited=wait, ended=not info["active"])
     return run_out(st, info)
 
 

@@ -12,7 +12,7 @@ from fastapi import APIRouter, Query, Response, status
 from fastapi.responses import JSONResponse
 
 from app.api.deps import StudioDep
-from app.api.waiting import ACCEPTED_DOC, DEFAULT_WAIT_S, TimeoutQuery, WaitQuery, answer
+from app.api.waiting import DEFAULT_WAIT_S, TimeoutQuery, WaitQuery, answer, started
 from app.schemas import SweepIn, SweepOut
 from app.services import sweeps
 
@@ -23,7 +23,7 @@ router = APIRouter(prefix="/api/sweeps", tags=["sweeps"])
     "",
     status_code=status.HTTP_202_ACCEPTED,
     response_model=SweepOut,
-    responses=ACCEPTED_DOC,
+    responses=started(SweepOut),
     summary="Run a model over a design of cases (background; returns at once)",
 )
 def start_sweep(
@@ -48,7 +48,7 @@ def _follow(
     """The sweep ``out`` as a started sweep's answer (waited for with ``wait``)."""
     if wait:
         out = sweeps.wait_sweep(st, out["id"], timeout_s)
-    answer(response, f"/api/sweeps/{out['id']}", ended=not out["active"])
+    answer(response, f"/api/sweeps/{out['id']}", waited=wait, ended=not out["active"])
     return out
 
 
@@ -107,7 +107,7 @@ def stop_sweep(sweep_id: int, st: StudioDep) -> dict[str, Any]:
     "/{sweep_id}/resume",
     status_code=status.HTTP_202_ACCEPTED,
     response_model=SweepOut,
-    responses=ACCEPTED_DOC,
+    responses=started(SweepOut),
     summary="Run the missing cases of a stopped, failed or interrupted sweep",
 )
 def resume_sweep(

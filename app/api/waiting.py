@@ -17,7 +17,7 @@ from typing import Annotated, Any
 
 from fastapi import Query, Response, status
 
-__all__ = ["ACCEPTED_DOC", "DEFAULT_WAIT_S", "MAX_WAIT_S", "TimeoutQuery", "WaitQuery", "answer"]
+__all__ = ["DEFAULT_WAIT_S", "MAX_WAIT_S", "TimeoutQuery", "WaitQuery", "answer", "started"]
 
 #: The longest ``?wait=true`` waits [s] (``timeout_s`` is at most this).
 MAX_WAIT_S = 600.0
@@ -42,22 +42,29 @@ TimeoutQuery = Annotated[
     ),
 ]
 
-#: What every operation that starts work documents for its 202.
-ACCEPTED_DOC: dict[int | str, dict[str, Any]] = {
-    202: {
-        "description": "accepted: the work goes on in the background; follow Location "
-        "(also the answer of wait=true when timeout_s passed first)",
-        "headers": {
-            "Location": {"description": "where to follow it", "schema": {"type": "string"}}
+
+def started(model: Any, ended_status: int = 200) -> dict[int | str, dict[str, Any]]:
+    """The answers an operation that starts work documents: 202 with ``Location``, and
+    ``ended_status`` with ``model`` (wait=true, ended in time)."""
+    return {
+        ended_status: {"model": model, "description": "ended (wait=true, within timeout_s)"},
+        202: {
+            "model": model,
+            "description": "accepted: the work goes on in the background; follow Location "
+            "(also the answer of wait=true when timeout_s passed first)",
+            "headers": {
+                "Location": {"description": "where to follow it", "schema": {"type": "string"}}
+            },
         },
     }
-}
 
 
-def answer(response: Response, location: str, *, ended: bool, ended_status: int = 200) -> None:
-    """Set ``response``'s status: ``ended_status`` when the work has ended, else 202 with
-    ``Location`` (the path to follow)."""
-    if ended:
+def answer(
+    response: Response, location: str, *, waited: bool, ended: bool, ended_status: int = 200
+) -> None:
+    """Set ``response``'s status: ``ended_status`` when the request ``waited`` and the work
+    has ended, else 202 with ``Location`` (the path to follow)."""
+    if waited and ended:
         response.status_code = ended_status
         return
     response.status_code = status.HTTP_202_ACCEPTED

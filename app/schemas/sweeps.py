@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, cast
 
 from pydantic import ConfigDict, Field, WithJsonSchema
+from pydantic.config import JsonDict
 
 from app.schemas.base import Body, Finite, Int, Out, SessionName
 from app.schemas.sweep_design import DESIGN_ONE_OF, FIXED_SCHEMA, GRID_SCHEMA, RANDOM_SCHEMA
@@ -27,7 +28,7 @@ class SweepIn(Body):
     least its min, an axis is not both swept and fixed, a case is a vibration or a
     shift (not both), and the design has at most 100,000 cases."""
 
-    model_config = ConfigDict(json_schema_extra={"oneOf": DESIGN_ONE_OF})
+    model_config = ConfigDict(json_schema_extra=cast("JsonDict", {"oneOf": DESIGN_ONE_OF}))
 
     model_id: Int = Field(description="a ready model")
     session: SessionName | None = Field(None, description="default: the model's session")

@@ -97,7 +97,7 @@ class Bounded:
             scope = {**scope, "query_string": _no_wait(scope.get("query_string", b""))}
         if method == "POST" and path in _BOUNDS:
             receive = await _bounded_body(receive, _BOUNDS[path])
-        started = time.perf_counter()
+        started = time.perf_counter()  # the app's answer, not this wrapper's bounding
 
         async def logged(message: dict[str, Any]) -> None:
             if message["type"] == "http.response.start":

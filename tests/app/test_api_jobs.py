@@ -48,9 +48,7 @@ def test_learning_answers_at_once_with_a_cold_pool_and_learns_the_same_model(
         model = r.json()
         assert r.headers["location"] == f"/api/models/{model['id']}"
         assert model["status"] == "learning" and isinstance(model["job_id"], int)
-        assert client.get(f"/api/jobs/{model['job_id']}").json()["ref"] == {
-            "model_id": model["id"]
-        }
+        assert client.get(f"/api/jobs/{model['job_id']}").json()["ref"] == {"model_id": model["id"]}
 
         assert _follow(client, r)["status"] == "ready"
         # The same model as learning them here, in this process, and as ?wait=true gives.
