@@ -125,6 +125,19 @@ class Case:
         return Disturbance(**d), config, s.prepare
 
 
+def _check_grid_size(raw: Mapping[str, Any]) -> None:
+    """Refuse a grid of more than :data:`MAX_CASES` cases before its values are checked
+    one by one (a list's length or ``num`` counts; other shapes are judged later)."""
+    cases = 1
+    for spec in raw.values():
+        num = spec.get("num") if isinstance(spec, Mapping) else None
+        size = len(spec) if isinstance(spec, list | tuple) else num
+        if isinstance(size, int | float) and not isinstance(size, bool) and size >= 1:
+            cases *= int(size)
+    if cases > MAX_CASES:
+        raise InvalidParameter(f"the design has {cases} cases; allowed: 1 to {MAX_CASES}")
+
+
 @dataclass(frozen=True, kw_only=True)
 class SweepDesign:
     """A validated design (build it with :meth:`from_dict`).
@@ -167,6 +180,8 @@ class SweepDesign:
             raise InvalidParameter(
                 f"the design's {mode} must name at least one axis; allowed axes: {allowed_axes()}"
             )
+        if mode == "grid":
+            _check_grid_size(raw)
         parse = grid_values if mode == "grid" else random_range
         axes = {str(k): parse(axis_named(k), v) for k, v in raw.items()}
         fixed_raw = d.get("fixed") or {}
