@@ -63,11 +63,12 @@ def from_json(obj: Any) -> Demonstration:
         )
     if obj.get("format", FORMAT) != FORMAT:
         raise InvalidDemonstration(f"format must be {FORMAT!r}, got {obj.get('format')!r}")
-    meta = obj.get("metadata")
-    if not isinstance(meta, dict) or "rate" not in meta:
+    meta = obj.get("metadata", {})
+    if "metadata" in obj and (not isinstance(meta, dict) or "rate" not in meta):
         raise InvalidDemonstration(
-            'a demonstration JSON needs its "metadata" with the recording "rate" [Hz] '
-            "(as GET /api/demos/{id}/data writes it)"
+            'a demonstration JSON\'s "metadata" must give the recording "rate" [Hz] (as GET '
+            "/api/demos/{id}/data writes it); without metadata the rate is 1 / the median "
+            "step of t"
         )
     arrays: dict[str, np.ndarray] = {}
     for name, value in obj["arrays"].items():
@@ -105,7 +106,7 @@ def json_schema() -> dict[str, Any]:
     }
     return {
         "type": "object",
-        "required": ["metadata", "arrays"],
+        "required": ["arrays"],
         "additionalProperties": True,
         "properties": {
             "format": {"const": FORMAT},
@@ -113,8 +114,8 @@ def json_schema() -> dict[str, Any]:
                 "type": "object",
                 "required": ["rate"],
                 "properties": meta_types,
-                "description": "the recording rate is required (a CSV without its metadata "
-                "line takes 1 / the median step of t)",
+                "description": "it must give the recording rate; without metadata (and in "
+                "a CSV without its metadata line) the rate is 1 / the median step of t",
             },
             "arrays": {
                 "type": "object",

@@ -57,17 +57,21 @@ def test_a_demonstration_json_needs_its_rate(
     client, studio = inproc
     op = client.get("/openapi.json").json()["paths"]["/api/demos"]["post"]
     schema = op["requestBody"]["content"]["application/json"]["schema"]
-    assert "metadata" in schema["required"]
     assert schema["properties"]["metadata"]["required"] == ["rate"]
     data = client.get(f"/api/demos/{trained['demo_ids'][0]}/data").json()
     no_rate = {k: v for k, v in data["metadata"].items() if k != "rate"}
     before = studio.store.counts()
-    for body in ({**data, "metadata": no_rate}, {"arrays": data["arrays"]}):
+    for body in ({**data, "metadata": no_rate}, {**data, "metadata": {}}):
         assert not Draft202012Validator(schema).is_valid(body)
         r = client.post("/api/demos", json=body)
         assert r.status_code == 422 and '"rate"' in r.json()["detail"], r.text
     assert studio.store.counts() == before
-    assert Draft202012Validator(schema).is_valid(data)
+    # Without metadata the rate is the time base's: schema-valid, and accepted.
+    for body in (data, {"arrays": data["arrays"]}):
+        assert Draft202012Validator(schema).is_valid(body)
+        r = client.post("/api/demos", json=body)
+        assert r.status_code == 201 and r.json()["rate"] == pytest.approx(100.0), r.text
+        assert client.delete(f"/api/demos/{r.json()['id']}").status_code == 204
 
 
 DESIGNS = [
