@@ -311,7 +311,7 @@ class ModelOut(Out):
     created: float
     finished: float | None
     job_id: int | None = Field(
-        None, description="the job that learns it (GET /api/jobs/{id}; while this server runs)"
+        None, description="the job that learns it (GET /api/jobs/{id}; while it works)"
     )
     progress: dict[str, Any] | None = Field(None, description="{stage, fraction} while learning")
     summary: dict[str, Any] | None = Field(

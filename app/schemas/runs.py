@@ -151,8 +151,8 @@ class RunOut(Out):
     events: Any = Field(description="the events (GET one run) or their number (lists)")
     job_id: int | None = Field(
         None,
-        description="the job that executes it headless (GET /api/jobs/{id}; while this "
-        "server runs); null for a real-time run (the live cell executes it)",
+        description="the job that executes it headless (GET /api/jobs/{id}; while it "
+        "works); null for a real-time run (the live cell executes it)",
     )
     live: dict[str, Any] | None = Field(None, description="live evaluation while executing")
     traces: Any = None

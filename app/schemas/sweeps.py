@@ -79,7 +79,7 @@ class SweepOut(Out):
     finished: float | None
     axes: list[str] = Field(description="the swept axes, in design order")
     job_id: int | None = Field(
-        None, description="the job that runs it (GET /api/jobs/{id}; while this server runs)"
+        None, description="the job that runs it (GET /api/jobs/{id}; while it works)"
     )
     rows: list[dict[str, Any]] | None = Field(
         None,

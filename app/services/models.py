@@ -116,10 +116,9 @@ def model_out(st: Core, info: dict[str, Any], *, rate_hz: float | None = None) -
     meta = info.get("metadata") or {}
     out["task"] = meta.get("assembly_task") or info["params"].get("task") or "rj45"
     job = st.jobs.find("learn", model_id=info["id"])
-    if job is not None:
+    if job is not None and job.active:  # a finished job's id is no part of the model
         out["job_id"] = job.id
-        if job.active:
-            out["progress"] = {"stage": job.stage, "fraction": round(job.progress, 3)}
+        out["progress"] = {"stage": job.stage, "fraction": round(job.progress, 3)}
     if meta:
         out["summary"] = {
             k: meta.get(k) for k in ("samples", "duration_s", "demos", "reference", "timings")

@@ -302,9 +302,8 @@ def run_out(
         job = st.jobs.find("run", run_id=info["id"]) or st.jobs.find(
             "experiment", run_id=info["id"]
         )
-        if job is not None:
+        if job is not None and job.active:  # a finished job's id is no part of the run
             out["job_id"] = job.id
-        if job is not None and job.active:
             out["live"] = {"phase": job.stage, "progress": job.progress}
             out["progress"] = max(float(info["progress"]), job.progress)
     if detail:

@@ -34,7 +34,7 @@ def sweep_out(st: Core, info: dict[str, Any], *, rows: bool = False) -> dict[str
     """A sweep as the API shows it: with its rows (by case index) when ``rows``."""
     out = {**info, "axes": axes_of(info["design"])}
     job = st.jobs.find("sweep", sweep_id=info["id"])
-    if job is not None:
+    if job is not None and job.active:  # a finished job's id is no part of the sweep
         out["job_id"] = job.id
     out["design"] = {k: v for k, v in info["design"].items() if k != "ray_address"}
     out["task"] = info["design"].get("task", "rj45")
