@@ -64,6 +64,12 @@ def from_json(obj: Any) -> Demonstration:
     if obj.get("format", FORMAT) != FORMAT:
         raise InvalidDemonstration(f"format must be {FORMAT!r}, got {obj.get('format')!r}")
     meta = obj.get("metadata", {})
+    if "metadata" in obj and (not isinstance(meta, dict) or "rate" not in meta):
+        raise InvalidDemonstration(
+            'a demonstration JSON\'s "metadata" must give the recording "rate" [Hz] (as GET '
+            "/api/demos/{id}/data writes it); without metadata the rate is 1 / the median "
+            "step of t"
+        )
     arrays: dict[str, np.ndarray] = {}
     for name, value in obj["arrays"].items():
         if name not in ARRAY_FIELDS:
@@ -106,8 +112,10 @@ def json_schema() -> dict[str, Any]:
             "format": {"const": FORMAT},
             "metadata": {
                 "type": "object",
+                "required": ["rate"],
                 "properties": meta_types,
-                "description": "default rate: 1 / the median step of t",
+                "description": "it must give the recording rate; without metadata (and in "
+                "a CSV without its metadata line) the rate is 1 / the median step of t",
             },
             "arrays": {
                 "type": "object",

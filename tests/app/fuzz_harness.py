@@ -6,9 +6,11 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 import time
 from collections import Counter
 from typing import Any
+from urllib.parse import parse_qsl, urlencode
 
 import pytest
 
@@ -55,17 +57,23 @@ class Bounded:
 
     * A schema-valid request that starts background work is made small: synthesis
       ``count: 1``, learning ``wait: false`` with at most 6 clusters / 8 components,
-      a headless run, a one-frequency experiment (each value is replaced only when
-      the schema allows the one it replaces).
+      a headless run, a one-frequency experiment, a sweep of at most two values per
+      axis and two random samples (each value is replaced only when the schema allows
+      the one it replaces; a sweep only when its whole body is schema-valid), and
+      ``?wait=true`` on any of them becomes ``wait=false``: the answers are the
+      never-blocking ones, and the fuzzer's work stays short.
     * A DELETE of a seeded demonstration gets 409 ``conflict`` (documented) without
       reaching the app: the seeded rows stay.
-    * Every answer's method, path, status and headers are logged for the asserts.
+    * Every answer's method, path, status and headers are logged for the asserts, and
+      how long each request took to answer (:attr:`seconds`, the same order).
     """
 
     def __init__(self, app: Any) -> None:
         self.app = app
         self.kept: set[int] = set()
         self.log: list[tuple[str, str, int, dict[str, str]]] = []
+        #: Per logged answer: seconds from the request to its response's start.
+        self.seconds: list[float] = []
 
     async def __call__(self, scope: dict[str, Any], receive: Any, send: Any) -> None:
         if scope["type"] == "lifespan":  # the fixture runs the app's own lifespan
@@ -83,16 +91,19 @@ class Bounded:
             if tail.isdigit() and int(tail) in self.kept and _authorised(scope):
                 await _conflict(send, f"demonstration {tail} is kept by the fuzz test")
                 self.log.append((method, path, 409, {}))
+                self.seconds.append(0.0)
                 return
+        if method == "POST" and (path in _BOUNDS or _RESUME.fullmatch(path)):
+            scope = {**scope, "query_string": _no_wait(scope.get("query_string", b""))}
         if method == "POST" and path in _BOUNDS:
             receive = await _bounded_body(receive, _BOUNDS[path])
-        status: list[int] = []
+        started = time.perf_counter()  # the app's answer, not this wrapper's bounding
 
         async def logged(message: dict[str, Any]) -> None:
             if message["type"] == "http.response.start":
-                status.append(message["status"])
                 headers = {k.decode().lower(): v.decode() for k, v in message.get("headers", [])}
                 self.log.append((method, path, message["status"], headers))
+                self.seconds.append(time.perf_counter() - started)
             await send(message)
 
         await self.app(scope, receive, logged)
@@ -143,12 +154,45 @@ def _experiment(body: dict[str, Any]) -> None:
         body["freqs_hz"] = [1.0]
 
 
+def _sweep(body: dict[str, Any]) -> None:
+    if not _SWEEP_VALID(body):
+        return
+    if _is_int(body.get("samples")):
+        body["samples"] = min(body["samples"], 2)
+    for spec in (body.get("grid") or {}).values():
+        if isinstance(spec, list):
+            del spec[2:]
+        elif isinstance(spec, dict):
+            spec["num"] = min(spec["num"], 2)
+
+
+def _sweep_validator() -> Any:
+    from jsonschema import Draft202012Validator
+
+    from app.schemas import SweepIn
+
+    return Draft202012Validator(SweepIn.model_json_schema()).is_valid
+
+
+_SWEEP_VALID = _sweep_validator()
+_RESUME = re.compile(r"/api/sweeps/[^/]+/resume")
+#: Query values FastAPI reads as true (pydantic's lax booleans).
+_TRUE = {"1", "on", "t", "true", "y", "yes"}
+
 _BOUNDS = {
     "/api/demos/synthesize": _synth,
     "/api/models": _learn,
     "/api/runs": _run,
     "/api/experiments/vibration": _experiment,
+    "/api/sweeps": _sweep,
 }
+
+
+def _no_wait(query: bytes) -> bytes:
+    """``query`` with ``wait`` set to false where it asks to wait (other values stay)."""
+    pairs = parse_qsl(query.decode("latin-1"), keep_blank_values=True)
+    kept = [(k, "false" if k == "wait" and v.lower() in _TRUE else v) for k, v in pairs]
+    return urlencode(kept).encode("latin-1")
 
 
 async def _bounded_body(receive: Any, bound: Any) -> Any:
@@ -210,6 +254,9 @@ class Fuzz:
             self.client.post("/api/recordings/stop", headers=AUTH)
         if st.runs.active is not None:
             self.client.post(f"/api/runs/{st.runs.active}/stop", headers=AUTH)
+        for sweep in st.store.sweeps.list():
+            if sweep["active"]:
+                self.client.post(f"/api/sweeps/{sweep['id']}/stop", headers=AUTH)
         deadline = time.monotonic() + timeout
         while any(j.active for j in st.jobs.list()) or st.runs.active is not None:
             assert time.monotonic() < deadline, [j.as_dict() for j in st.jobs.list() if j.active]
@@ -256,7 +303,7 @@ def snapshot(store: Any) -> dict[str, Any]:
     }
 
 
-def _config(fz: Fuzz, headers: dict[str, str]) -> SchemathesisConfig:
+def _config(fz: Fuzz, headers: dict[str, str], seed: int) -> SchemathesisConfig:
     pins = fz.pins
     parameters: dict[str, Any] = {}
     for name in pins:
@@ -267,7 +314,7 @@ def _config(fz: Fuzz, headers: dict[str, str]) -> SchemathesisConfig:
     dictionaries["session"] = {"values": [SEED_SESSION]}
     return SchemathesisConfig.from_dict(
         {
-            "seed": SEED,
+            "seed": seed,
             "workers": 1,
             "continue-on-failure": True,
             "headers": headers,
@@ -287,17 +334,20 @@ class Report:
         self.cases: Counter[str] = Counter()
         self.failures: list[str] = []
         self.statuses: Counter[int] = Counter()
+        #: The slowest answers: (seconds, method, path, status), slowest first.
+        self.slowest: list[tuple[float, str, str, int]] = []
 
     def text(self, name: str) -> str:
         lines = [f"{name}: cases per phase {dict(self.cases)}; statuses {dict(self.statuses)}"]
+        lines += [f"slowest: {s:.3f} s {m} {p} -> {c}" for s, m, p, c in self.slowest[:5]]
         lines += sorted(set(self.failures))[:40]
         return "\n".join(lines)
 
 
-def _engine(fz: Fuzz, headers: dict[str, str]) -> Report:
+def _engine(fz: Fuzz, headers: dict[str, str], seed: int = SEED) -> Report:
     """One ``st run``: probing, then the coverage, fuzzing and stateful phases."""
     schema = schemathesis.openapi.from_asgi(
-        "/openapi.json", fz.bounded, config=_config(fz, headers)
+        "/openapi.json", fz.bounded, config=_config(fz, headers, seed)
     )
     report = Report()
     start = len(fz.bounded.log)
@@ -319,6 +369,8 @@ def _engine(fz: Fuzz, headers: dict[str, str]) -> Report:
         elif isinstance(event, events.FatalError | events.Interrupted):
             report.failures.append(f"[fatal] {event!r}")
     report.statuses.update(status for _, _, status, _ in fz.bounded.log[start:])
+    timed = zip(fz.bounded.seconds[start:], fz.bounded.log[start:], strict=True)
+    report.slowest = sorted(((s, m, p, c) for s, (m, p, c, _) in timed), reverse=True)[:20]
     return report
 
 
