@@ -16,6 +16,8 @@ from sim.cell.geometry import CellGeometry
 PLUG_BITS = 2
 JACK_BITS = 2
 TABLE_BITS = 4
+#: The hole's floor alone (a round part's flat foot collides with it, not the walls).
+FLOOR_BITS = 8
 
 
 def box(
@@ -59,7 +61,7 @@ def add_fixture(world: mujoco.MjsBody, g: CellGeometry) -> None:
         (0.04, 0.04, floor_z / 2),
         (0, 0, floor_z / 2),
         (0.55, 0.57, 0.6, 1),
-        JACK_BITS,
+        JACK_BITS | FLOOR_BITS,
         g,
     )
     base.mass = g.fixture_mass

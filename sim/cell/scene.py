@@ -27,7 +27,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from sim.cell._spec_parts import PLUG_BITS, TABLE_BITS, add_fixture, box
+from sim.cell._spec_parts import FLOOR_BITS, PLUG_BITS, TABLE_BITS, add_fixture, box
 from sim.cell.geometry import CellGeometry
 
 #: Panda joint torque limits [N m] (Franka's published constants).
@@ -227,8 +227,9 @@ def _round_part(
     )
     foot.rgba = [0, 0, 0, 0]
     foot.mass = 0.0
+    part.contype = part.conaffinity = PLUG_BITS | TABLE_BITS
+    foot.contype = foot.conaffinity = FLOOR_BITS | TABLE_BITS  # the capsule meets the walls
     for geom in (part, foot):
-        geom.contype = geom.conaffinity = PLUG_BITS | TABLE_BITS
         geom.friction = [g.friction, 0.005, 0.0001]
         geom.solref = [g.solref_timeconst, 1.0]
         geom.condim = 3
