@@ -27,7 +27,8 @@ from typing import Any
 import httpx
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
+from tests.support import REPO, wait_for
+
 _URL = re.compile(r"studio:\s+(http://\S+?)/?\s*$", re.M)
 _VISER = re.compile(r"3D view:\s+(http://\S+?)/?\s*$", re.M)
 
@@ -65,30 +66,33 @@ class ServerProcess:
                 env=env,
                 start_new_session=True,
             )
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
+
+        def printed() -> str:
             text = self.log_path.read_bytes()[offset:].decode(errors="replace")
-            found = _URL.search(text)
-            if found:
-                self.url = found.group(1)
-                viser = _VISER.search(text)
-                self.viser_url = viser.group(1) if viser else ""
-                break
-            if self.proc.poll() is not None:
+            if not _URL.search(text) and self.proc is not None and self.proc.poll() is not None:
                 raise RuntimeError(f"the server exited with {self.proc.returncode}:\n{text}")
-            time.sleep(0.1)
-        else:
+            return text
+
+        try:
+            text = wait_for(printed, _URL.search, timeout, 0.1, what="the server to print its URL")
+        except AssertionError:
             self.kill()
-            raise RuntimeError(f"the server did not print its URL within {timeout} s")
+            raise
+        url = _URL.search(text)
+        assert url is not None
+        self.url = url.group(1)
+        viser = _VISER.search(text)
+        self.viser_url = viser.group(1) if viser else ""
         self.client = httpx.Client(base_url=self.url, timeout=60.0)
-        while time.monotonic() < deadline:
-            try:
-                if self.client.get("/api/health").status_code == 200:
-                    return self
-            except httpx.TransportError:
-                pass
-            time.sleep(0.1)
-        raise RuntimeError("the server did not answer /api/health")
+        wait_for(
+            lambda: self.http.get("/api/health").status_code,
+            lambda code: code == 200,
+            timeout,
+            0.1,
+            what="the server to answer /api/health",
+            retry=httpx.TransportError,
+        )
+        return self
 
     @property
     def http(self) -> httpx.Client:
@@ -145,20 +149,6 @@ def server(tmp_path: Path) -> Iterator[Callable[..., ServerProcess]]:
         proc.terminate()
 
 
-def wait_for(
-    fn: Callable[[], Any], pred: Callable[[Any], bool], timeout: float = 60.0, period=0.2
-) -> Any:
-    """Poll ``fn()`` until ``pred(value)``; returns the value (fails the test on timeout)."""
-    deadline = time.monotonic() + timeout
-    while True:
-        value = fn()
-        if pred(value):
-            return value
-        if time.monotonic() > deadline:
-            pytest.fail(f"timed out after {timeout} s; last value: {value!r}"[:2000])
-        time.sleep(period)
-
-
 def kill_busy(
     busy_pids: Callable[[], list[int]],
     times: int,
@@ -170,15 +160,20 @@ def kill_busy(
     (each time a fresh one), appending each pid to ``killed``; gives up on ``stop`` or
     after ``timeout`` s per kill."""
     for _ in range(times):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline and not (stop is not None and stop.is_set()):
-            busy = [p for p in busy_pids() if p not in killed]
-            if busy:
-                time.sleep(0.1)  # mid-case (a whole insertion takes about a second or more)
-                os.kill(busy[0], signal.SIGKILL)
-                killed.append(busy[0])
-                break
-            time.sleep(0.02)
+        try:
+            busy = wait_for(
+                lambda: [p for p in busy_pids() if p not in killed],
+                lambda b: b or (stop is not None and stop.is_set()),
+                timeout,
+                0.02,
+                what="a fresh busy process",
+            )
+        except AssertionError:
+            continue  # gave up on this one: the caller's checks count the kills
+        if busy:
+            time.sleep(0.1)  # mid-case (a whole insertion takes about a second or more)
+            os.kill(busy[0], signal.SIGKILL)
+            killed.append(busy[0])
 
 
 def wait_job(http: Any, job_id: int, timeout: float = 120.0) -> dict[str, Any]:
@@ -207,6 +202,18 @@ def wait_run(http: Any, run_id: int, timeout: float = 120.0) -> dict[str, Any]:
         lambda r: not r["active"],
         timeout,
         period=0.3,
+    )
+
+
+def wait_samples(http: Any, n: int = 2, timeout: float = 10.0) -> int:
+    """Wait until the recording under way holds ``n`` samples (a demonstration needs at
+    least 2, 10 ms apart at 100 Hz); the count."""
+    return wait_for(
+        lambda: http.get("/api/recordings").json().get("samples", 0),
+        lambda count: count >= n,
+        timeout,
+        0.02,
+        what=f"the recording to take {n} samples",
     )
 
 

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import time
 from collections import Counter
 from typing import Any
 
@@ -17,6 +16,8 @@ schemathesis = pytest.importorskip("schemathesis")
 from schemathesis.config import SchemathesisConfig  # noqa: E402
 from schemathesis.engine import events  # noqa: E402
 from schemathesis.engine import from_schema as engine_for  # noqa: E402
+
+from tests.support import wait_for  # noqa: E402
 
 TOKEN = "fuzz-token-0123456789"
 AUTH = {"Authorization": f"Bearer {TOKEN}"}
@@ -195,13 +196,13 @@ class Fuzz:
         return self.app.state.studio
 
     def wait_job(self, job_id: int, timeout: float = 180.0) -> dict[str, Any]:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            job = self.client.get(f"/api/jobs/{job_id}").json()
-            if job["status"] not in ("queued", "running"):
-                return job
-            time.sleep(0.1)
-        raise AssertionError(f"job {job_id} did not finish in {timeout} s")
+        return wait_for(
+            lambda: self.client.get(f"/api/jobs/{job_id}").json(),
+            lambda job: job["status"] not in ("queued", "running"),
+            timeout,
+            0.1,
+            what=f"job {job_id} to finish",
+        )
 
     def idle(self, timeout: float = 240.0) -> None:
         """Wait until no job runs, stop a recording or a live run the fuzzer left going."""
@@ -210,10 +211,13 @@ class Fuzz:
             self.client.post("/api/recordings/stop", headers=AUTH)
         if st.runs.active is not None:
             self.client.post(f"/api/runs/{st.runs.active}/stop", headers=AUTH)
-        deadline = time.monotonic() + timeout
-        while any(j.active for j in st.jobs.list()) or st.runs.active is not None:
-            assert time.monotonic() < deadline, [j.as_dict() for j in st.jobs.list() if j.active]
-            time.sleep(0.2)
+        wait_for(
+            lambda: ([j.as_dict() for j in st.jobs.list() if j.active], st.runs.active),
+            lambda busy: not busy[0] and busy[1] is None,
+            timeout,
+            0.2,
+            what="no job or run active (the active jobs, the active run)",
+        )
         st.writer.call(lambda: None)  # every queued write has landed
 
 

@@ -12,7 +12,8 @@ import time
 
 import numpy as np
 
-from tests.app.conftest import small_model, wait_for
+from tests.app.conftest import small_model, wait_samples
+from tests.support import wait_for
 
 
 def test_sigkill_during_recording_keeps_the_partial_demonstration(server):
@@ -22,7 +23,7 @@ def test_sigkill_during_recording_keeps_the_partial_demonstration(server):
     http.post("/api/teach/grab")
     for k in range(40):  # ~1.6 s of teaching: at least three 0.5 s chunks reach the store
         http.post("/api/teach/move", json={"handle": [0.0005 * k, 0.0, -0.0005 * k]})
-        time.sleep(0.04)
+        time.sleep(0.04)  # a hand's pace: the teaching is the real time being recorded
     recording = http.get("/api/state").json()["recording"]
     assert recording["demo_id"] == demo_id and recording["samples"] > 100
     srv.kill()
@@ -40,7 +41,7 @@ def test_sigkill_during_recording_keeps_the_partial_demonstration(server):
     assert data["metadata"]["complete"] is False
     # The studio is usable again at once: a new recording can start.
     assert http2.post("/api/recordings/start", json={}).status_code == 201
-    time.sleep(0.1)  # a demonstration needs at least 2 samples (10 ms apart at 100 Hz)
+    wait_samples(http2)  # a demonstration needs at least 2 samples (10 ms apart at 100 Hz)
     assert http2.post("/api/recordings/stop").status_code == 200
 
 
@@ -94,7 +95,7 @@ def test_sigterm_ends_a_recording_and_a_run_cleanly(server):
     srv = server()
     http = srv.http
     demo_id = http.post("/api/recordings/start", json={}).json()["id"]
-    time.sleep(0.8)
+    wait_samples(http, 80, timeout=30)  # 0.8 s of it at 100 Hz
     assert srv.terminate() == 0
 
     srv = server(srv.data_dir)
@@ -103,7 +104,13 @@ def test_sigterm_ends_a_recording_and_a_run_cleanly(server):
     assert demo["status"] == "incomplete" and not demo["recovered"] and demo["samples"] >= 50
     _, model_id = small_model(http, seed=5)
     run_id = http.post("/api/runs", json={"model_id": model_id}).json()["id"]
-    time.sleep(1.0)
+
+    def run_time() -> float:  # the live run's cell time [s]; -1 before it starts
+        run = http.get("/api/state").json()["run"]
+        return -1.0 if run is None else float(run["time"])
+
+    started = wait_for(run_time, lambda t: t >= 0.0, timeout=30, what="the run to start")
+    wait_for(run_time, lambda t: t >= started + 1.0, timeout=30, what="1 s of the run")
     assert srv.terminate() == 0
 
     srv = server(srv.data_dir)

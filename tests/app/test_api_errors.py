@@ -8,11 +8,10 @@ and that no table of the store gained or lost a row.
 from __future__ import annotations
 
 import json
-import time
 
 import pytest
 
-from tests.app.conftest import make_client, wait_run
+from tests.app.conftest import make_client, wait_run, wait_samples
 
 JSON = {"content-type": "application/json"}
 
@@ -185,7 +184,7 @@ def test_recording_conflicts(inproc):
     r = client.delete(f"/api/demos/{demo_id}")
     assert r.status_code == 409 and "being recorded" in r.json()["detail"]
     assert studio.store.counts() == during
-    time.sleep(0.2)
+    wait_samples(client)
     assert client.post("/api/recordings/stop").status_code == 200
     assert client.delete(f"/api/demos/{demo_id}").status_code == 204
     assert studio.store.counts() == before

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import time
-
 import pytest
+
+from tests.app.conftest import wait_samples
 
 
 @pytest.fixture
@@ -44,7 +44,7 @@ def test_a_pose_out_of_range_is_422_naming_the_range(home, body, words):
 def test_moving_the_jack_while_recording_is_409_and_the_demo_keeps_its_pose(home):
     assert home.put("/api/fixture", json={"x_mm": -15, "yaw_deg": -10}).status_code == 200
     assert home.post("/api/recordings/start", json={}).status_code == 201
-    time.sleep(0.2)
+    wait_samples(home)
     r = home.put("/api/fixture", json={"x_mm": 0})
     assert r.status_code == 409 and "being recorded" in r.json()["detail"]
     demo = home.post("/api/recordings/stop").json()

@@ -8,13 +8,15 @@ ephemeral port, a real websocket client for viser).
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import time
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
 
-from tests.app.conftest import make_client, wait_for, wait_job, wait_run
+from tests.app.conftest import make_client, wait_job, wait_run
+from tests.support import wait_for
 
 
 def test_health_docs_and_openapi(inproc):
@@ -54,7 +56,7 @@ def test_health_docs_and_openapi(inproc):
 def test_state_is_published_at_100_hz_in_real_time(inproc):
     client, _ = inproc
     first = client.get("/api/state").json()
-    time.sleep(1.0)
+    time.sleep(1.0)  # the thing measured: a second of real time, and the ticks in it
     last = client.get("/api/state").json()
     elapsed = last["wall"] - first["wall"]
     sim = last["sim_clock"] - first["sim_clock"]
@@ -82,7 +84,7 @@ def test_teaching_moves_the_target_through_the_haptic_mapping(inproc):
         assert r.status_code == 200 and body["handle_to_target_ticks"] <= 2
         np.testing.assert_allclose(body["target"], anchor + [0.002 * k, 0, 0], atol=1e-12)
         assert client.get("/api/state").json()["target"] == body["target"]  # already published
-        time.sleep(0.02)
+        time.sleep(0.02)  # moves 20 ms apart, as a hand's: each is checked as it lands
     # A scale change while held re-anchors: no jump.
     held = np.array(client.get("/api/state").json()["target"])
     client.put("/api/teach/scale", json={"scale": 1.0})
@@ -94,9 +96,13 @@ def test_teaching_moves_the_target_through_the_haptic_mapping(inproc):
     assert r.status_code == 409  # released: the move does not move the robot
     assert client.get("/api/state").json()["target"] == final.tolist()
     assert client.get("/api/diagnostics").json()["sim"]["command_ticks"]["max_ticks"] <= 2
-    time.sleep(0.5)
-    tcp = np.array(client.get("/api/state").json()["tcp_position"])
-    assert np.linalg.norm(tcp - final) < 0.003  # the arm followed the target
+    wait_for(  # the arm followed the target
+        lambda: np.array(client.get("/api/state").json()["tcp_position"]),
+        lambda tcp: np.linalg.norm(tcp - final) < 0.003,
+        timeout=10,
+        period=0.05,
+        what="the TCP within 3 mm of the target",
+    )
     assert client.post("/api/teach/reset").status_code == 200
     assert studio.sim.snapshot().held is False
 
@@ -114,13 +120,12 @@ def test_a_viser_client_receives_the_scene(inproc):
             subprotocols=[f"viser-v{viser.__version__}"],  # pyright: ignore[reportArgumentType]
             max_size=None,
         ) as ws:
-            count, deadline = 0, time.monotonic() + 3.0
-            while time.monotonic() < deadline and count < 20:
-                try:
-                    await asyncio.wait_for(ws.recv(), timeout=1.0)
-                    count += 1
-                except TimeoutError:
-                    break
+            count = 0
+            with contextlib.suppress(TimeoutError):
+                async with asyncio.timeout(3.0):  # up to 20 frames in 3 s
+                    while count < 20:
+                        await asyncio.wait_for(ws.recv(), timeout=1.0)
+                        count += 1
             return count
 
     frames_before = studio.scene.frames
@@ -133,7 +138,7 @@ def test_a_viser_client_receives_the_scene(inproc):
         assert client.post("/api/teach/grab", json={"handle": [0.0, 0.0, 0.0]}).json()["held"]
         for k in range(1, 21):
             client.post("/api/teach/move", json={"handle": [0.001 * k, 0.0, 0.0]})
-            time.sleep(0.05)
+            time.sleep(0.05)  # the moves spread over the second the client listens
         count = listening.result()
     client.post("/api/teach/release")
     client.post("/api/teach/reset")

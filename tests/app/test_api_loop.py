@@ -14,6 +14,7 @@ import time
 import numpy as np
 
 from tests.app.conftest import wait_job, wait_run
+from tests.support import wait_for
 
 
 def _teach_and_record(http) -> dict:
@@ -27,13 +28,17 @@ def _teach_and_record(http) -> dict:
         r = http.post("/api/teach/move", json={"handle": [0.0, 0.0, -0.001 * k]})
         assert r.status_code == 200, r.text
         assert r.json()["handle_to_target_ticks"] <= 2
-        time.sleep(0.03)
+        time.sleep(0.03)  # a hand's pace: the moves are the recording's real time
     target = np.array(r.json()["target"])
     np.testing.assert_allclose(target - start, [0.0, 0.0, -0.015], atol=1e-9)
     assert http.post("/api/teach/release").json()["held"] is False
-    time.sleep(0.3)
-    state = http.get("/api/state").json()
-    assert abs(state["tcp_position"][2] - target[2]) < 0.002  # the arm followed
+    wait_for(  # the arm followed
+        lambda: http.get("/api/state").json()["tcp_position"],
+        lambda tcp: abs(tcp[2] - target[2]) < 0.002,
+        timeout=10,
+        period=0.05,
+        what="the TCP within 2 mm of the target",
+    )
     r = http.post("/api/recordings/stop")
     assert r.status_code == 200, r.text
     demo = r.json()

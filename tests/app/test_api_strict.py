@@ -8,12 +8,12 @@ Over the in-process app (real simulation thread, real SQLite, real viser).
 from __future__ import annotations
 
 import threading
-import time
 from typing import Any
 
 import pytest
 
-from tests.app.conftest import make_client
+from tests.app.conftest import make_client, wait_samples
+from tests.support import wait_for
 
 
 def _error(r: Any, status: int, code: str) -> str:
@@ -131,7 +131,7 @@ def test_an_empty_body_is_the_defaults(inproc):
         assert demo["status"] == "recording" and demo["source"] == "rest"
         assert demo["rate"] == 100.0
         assert demo["session_id"] == studio.store.sessions.by_name("sample")["id"]
-        time.sleep(0.1)
+        wait_samples(client)
         r = client.post("/api/recordings/stop")
         assert r.status_code == 200, r.text
         assert client.delete(f"/api/demos/{demo['id']}").status_code == 204
@@ -192,8 +192,15 @@ class Hold:
         self.thread.join(10)
 
 
-#: Time for an in-process request to reach the simulation thread's queue [s].
-QUEUED_S = 0.7
+def _queued(studio: Any, n: int) -> None:
+    """Wait until ``n`` commands wait in the simulation thread's queue (behind a hold)."""
+    wait_for(
+        lambda: studio.sim._queue.qsize(),
+        lambda size: size >= n,
+        timeout=10,
+        period=0.01,
+        what=f"{n} command(s) queued for the simulation thread",
+    )
 
 
 def test_a_recording_stopped_before_two_samples_is_discarded(inproc):
@@ -212,20 +219,20 @@ def test_a_recording_stopped_before_two_samples_is_discarded(inproc):
     first = Hold(studio.sim)
     assert first.entered.wait(10), "the simulation thread did not take the command"
     starter = send("start", "/api/recordings/start")  # queues "is it idle?"
-    time.sleep(QUEUED_S)
+    _queued(studio, 1)
     second = Hold(studio.sim)  # ... behind it
     first.release()
     assert second.entered.wait(10)
-    time.sleep(QUEUED_S)  # the start queues "start recording" behind the second hold
+    _queued(studio, 1)  # the start queues "start recording" behind the second hold
     third = Hold(studio.sim)
-    time.sleep(QUEUED_S)
+    _queued(studio, 2)
     second.release()  # "start recording" runs, then the third hold: no tick
     assert third.entered.wait(10)
     starter.join(10)
     assert replies["start"].status_code == 201, replies["start"].text
     demo_id = replies["start"].json()["id"]
     stopper = send("stop", "/api/recordings/stop")
-    time.sleep(QUEUED_S)  # the stop is queued behind the third hold
+    _queued(studio, 1)  # the stop is queued behind the third hold
     third.release()
     stopper.join(10)
     detail = _error(replies["stop"], 422, "recording_too_short")
@@ -240,7 +247,7 @@ def test_a_recording_stopped_before_two_samples_is_discarded(inproc):
     assert studio.store.counts() == before
     # The studio records again at once.
     assert client.post("/api/recordings/start", json={}).status_code == 201
-    time.sleep(0.1)
+    wait_samples(client)
     r = client.post("/api/recordings/stop")
     assert r.status_code == 200, r.text
     assert client.delete(f"/api/demos/{r.json()['id']}").status_code == 204
@@ -259,6 +266,6 @@ def test_a_read_refused_for_the_rows_state_is_documented(inproc):
         r = client.get(f"/api/demos/{demo_id}/data")
         assert _error(r, 409, "invalid_record").startswith(f"demonstration {demo_id}")
     finally:
-        time.sleep(0.1)
+        wait_samples(client)
         assert client.post("/api/recordings/stop").status_code == 200
     assert client.delete(f"/api/demos/{demo_id}").status_code == 204

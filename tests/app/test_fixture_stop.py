@@ -17,7 +17,8 @@ import pytest
 
 from app.live.fixture import rest_time, steps_until
 from sim.cell.disturbance import Disturbance
-from tests.app.conftest import wait_for, wait_run
+from tests.app.conftest import wait_run
+from tests.support import wait_for
 
 #: Not the paper's frequencies: the stop must hold for any vibration the cell makes.
 FREQ_HZ, AMP_MM = 1.7, 0.8
@@ -47,7 +48,7 @@ def _sample(client: Any, seconds: float) -> tuple[np.ndarray, np.ndarray]:
     while s["sim_time"] < end:
         offsets.append(s["fixture_offset_mm"])
         forces.append(s["force_magnitude"])
-        time.sleep(0.02)
+        time.sleep(0.02)  # a sample every 20 ms over the window (ended by the cell's time)
         s = client.get("/api/state").json()
     return np.array(offsets), np.array(forces)
 

@@ -14,14 +14,13 @@ import signal
 import socket
 import subprocess
 import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import httpx
 import pytest
 
-from tests.app.conftest import REPO
+from tests.support import REPO, run_cli, wait_for
 
 TOKEN = "t0k3n-for-the-hardening-tests"
 HOST = "127.0.0.2"
@@ -43,15 +42,7 @@ def serve_cmd(*args: str) -> list[str]:
 
 def run_serve(*args: str, env: dict[str, str] | None = None, timeout: float = 60.0):
     """``lfd-studio serve ARGS`` expected to exit by itself: (exit code, stdout, stderr)."""
-    proc = subprocess.run(
-        serve_cmd(*args),
-        cwd=REPO,
-        env=env or _env(),
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        check=False,
-    )
+    proc = run_cli("serve", *args, env=env or _env(), timeout=timeout)
     return proc.returncode, proc.stdout, proc.stderr
 
 
@@ -70,11 +61,13 @@ def exposed(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, str]
             start_new_session=True,
         )
     try:
-        deadline = time.monotonic() + 90
-        while not _URL.search(log_path.read_text(errors="replace")):
-            assert proc.poll() is None, log_path.read_text(errors="replace")
-            assert time.monotonic() < deadline, "the server did not print its URL"
-            time.sleep(0.1)
+
+        def printed() -> str:
+            text = log_path.read_text(errors="replace")
+            assert _URL.search(text) or proc.poll() is None, text
+            return text
+
+        wait_for(printed, _URL.search, 90, 0.1, what="the server to print its URL")
         text = log_path.read_text(errors="replace")
         url, viser = _URL.search(text), _VISER.search(text)
         assert url is not None and viser is not None, text

@@ -19,8 +19,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from tests.app.conftest import wait_for, wait_job, wait_run
+from tests.app.conftest import wait_job, wait_run
 from tests.app.test_hardening_access import run_serve
+from tests.support import wait_for
 
 JSON = {"content-type": "application/json"}
 NPZ = {"content-type": "application/octet-stream"}
@@ -112,7 +113,7 @@ def test_sigkill_mid_work_loses_nothing_committed(server):
     http2.post("/api/teach/grab")
     for k in range(30):
         http2.post("/api/teach/move", json={"handle": [0.0004 * k, 0.0, -0.0004 * k]})
-        time.sleep(0.04)
+        time.sleep(0.04)  # a hand's pace: the teaching is the real time being recorded
     srv2.kill()
 
     srv3 = server(srv.data_dir)

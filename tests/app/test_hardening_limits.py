@@ -12,7 +12,6 @@ from __future__ import annotations
 import io
 import json
 import threading
-import time
 
 import numpy as np
 import pytest
@@ -20,7 +19,7 @@ import pytest
 from app import limits
 from app.services import demo_formats
 from sim.teaching.demonstration import ARRAY_FIELDS
-from tests.app.conftest import wait_for
+from tests.support import wait_for
 
 JSON = {"content-type": "application/json"}
 NPZ = {"content-type": "application/octet-stream"}
@@ -196,9 +195,13 @@ def test_a_full_job_lane_answers_busy_and_starts_nothing(inproc, trained, lane, 
         assert sum(1 for j in studio.jobs.list(lane) if j.active) == len(jobs)
     finally:
         release.set()
-    deadline = time.monotonic() + 30
-    while any(j.active for j in jobs) and time.monotonic() < deadline:
-        time.sleep(0.05)
+    wait_for(
+        lambda: [j for j in jobs if j.active],
+        lambda active: not active,
+        timeout=30,
+        period=0.05,
+        what="the held jobs to end",
+    )
     assert not any(j.active for j in jobs)
 
 

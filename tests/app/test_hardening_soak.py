@@ -98,7 +98,7 @@ class Poller(threading.Thread):
                     self.failures.append(f"{type(exc).__name__}: {exc}")
                 n += 1
                 next_at += period
-                time.sleep(max(0.0, next_at - time.perf_counter()))
+                time.sleep(max(0.0, next_at - time.perf_counter()))  # the poll's own rate
 
 
 @pytest.mark.slow
@@ -131,7 +131,7 @@ def test_soak_viewers_polling_and_learn_execute_cycles(server):
             rss.append(rss_mb(pid))
             ratios.append(http.get("/api/health").json()["sim"]["ratio"])
         seen = [v.messages for v in viewers]
-        time.sleep(1.0)
+        time.sleep(1.0)  # a second passes on purpose: a live viewer gets messages in it
         stalled = [v.messages <= s for v, s in zip(viewers, seen, strict=True)]
     finally:
         poller.stop.set()

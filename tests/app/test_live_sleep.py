@@ -14,7 +14,7 @@ from app.live import SimThread
 from app.live.sleep import STILL_QVEL, STILL_TICKS, SleepGate
 from sim.cell.core import Cell
 from sim.cell.disturbance import Disturbance
-from tests.app.conftest import wait_for
+from tests.support import wait_for
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +47,7 @@ def test_an_idle_cell_at_rest_sleeps_with_its_clocks_running(sim):
     wait_for(lambda: _asleep(sim), bool, timeout=10)
     slept0 = sim.stats()["slept_ticks"]
     a = sim.snapshot()
-    time.sleep(0.5)
+    time.sleep(0.5)  # the thing measured: half a second of real time asleep
     b = sim.snapshot()
     assert sim.stats()["slept_ticks"] > slept0
     ticks = b.tick - a.tick
@@ -87,7 +87,7 @@ def test_a_vibrating_fixture_keeps_it_awake(sim):
     sim.call(lambda: sim.cell.set_disturbance(vibration))
     offsets = []
     for _ in range(10):
-        time.sleep(0.1)
+        time.sleep(0.1)  # samples over a second of real time (the fixture's motion)
         assert not _asleep(sim)
         offsets.append(sim.snapshot().state.fixture_offset)
     assert np.ptp(offsets) > 1e-3  # the fixture moves: the physics steps

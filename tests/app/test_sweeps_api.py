@@ -11,7 +11,8 @@ import time
 
 import pytest
 
-from tests.app.conftest import small_model, wait_for
+from tests.app.conftest import small_model
+from tests.support import wait_for
 
 GRID = {"amplitude_mm": [0.5, 2.0], "frequency_hz": [0.5, 1.0, 1.5, 2.0, 2.5, 3.0]}
 
@@ -68,7 +69,7 @@ def test_sweep_progress_csv_stop_kill_and_resume(server):
     assert stopped["status"] == "stopped" and 1 <= stopped["done"] < 12
     assert [r["index"] for r in stopped["rows"]] == sorted(r["index"] for r in stopped["rows"])
     assert http.post(f"/api/sweeps/{sid}/stop").status_code == 409
-    time.sleep(1.0)
+    time.sleep(1.0)  # time passes on purpose: a stopped sweep must not run a case in it
     assert _sweep(http, sid)["rows"] == stopped["rows"]  # nothing ran after the stop
 
     # SIGKILL mid-sweep: the finished cases stay; the next start says interrupted.

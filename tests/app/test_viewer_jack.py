@@ -6,7 +6,6 @@ taught and whether the live pose lies inside that range."""
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -21,6 +20,7 @@ from app.viewer.display import Display
 from app.viewer.fixture_gizmo import FixtureGizmos, gizmo_pose, live_pose, pose_from_gizmo
 from app.viewer.overlays import Overlays
 from app.viewer.preview import ReferencePreview, plug_mesh
+from tests.app.conftest import wait_samples
 
 DEFAULT_MOUTH = np.array([0.5, 0.0, 0.1])
 
@@ -95,10 +95,7 @@ def test_a_release_without_control_or_while_recording_is_refused(jack) -> None:
     assert notices and notices[-1][1] == "Jack not moved" and "recording" in notices[-1][2]
     assert "recording" in gizmos.last_error[1]
     assert client.get("/api/fixture").json()["x_mm"] == before["x_mm"]
-    deadline = time.monotonic() + 10.0  # a demonstration needs 2 samples (10 ms apart)
-    while client.get("/api/recordings").json().get("samples", 0) < 2:
-        assert time.monotonic() < deadline, "the recording took no samples"
-        time.sleep(0.02)
+    wait_samples(client)  # a demonstration needs 2 samples (10 ms apart)
     stopped = client.post("/api/recordings/stop")
     assert stopped.status_code == 200, stopped.text
     client.delete(f"/api/demos/{stopped.json()['id']}")

@@ -19,7 +19,6 @@ The tests here are skipped, not failed, only when Chromium itself is missing
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -29,6 +28,7 @@ import numpy as np
 import pytest
 
 from tests.app.conftest import ServerProcess
+from tests.support import wait_for
 
 CHROMIUM = "/usr/bin/chromium"
 _HERE = Path(__file__).resolve().parent
@@ -79,17 +79,7 @@ class Studio(ServerProcess):
         period: float = 0.2,
     ) -> Any:
         """Poll ``fn()`` until ``pred(value)`` (transport errors retried); the value."""
-        deadline = time.monotonic() + timeout
-        value: Any = None
-        while time.monotonic() < deadline:
-            try:
-                value = fn()
-                if pred(value):
-                    return value
-            except httpx.TransportError:
-                pass
-            time.sleep(period)
-        raise AssertionError(f"timed out after {timeout:.0f} s; last value {value!r}"[:2000])
+        return wait_for(fn, pred, timeout, period, retry=httpx.TransportError)
 
 
 @pytest.fixture(scope="package")
