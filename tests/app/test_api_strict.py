@@ -195,7 +195,7 @@ class Hold:
 def _queued(studio: Any, n: int) -> None:
     """Wait until ``n`` commands wait in the simulation thread's queue (behind a hold)."""
     wait_for(
-        lambda: studio.sim._queue.qsize(),
+        studio.sim._queue.qsize,
         lambda size: size >= n,
         timeout=10,
         period=0.01,
