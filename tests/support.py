@@ -5,8 +5,10 @@
   value (or error) it saw.
 * :func:`run_cli` runs ``python -m app.cli ARGV`` as a real subprocess in the repo
   root (:func:`run_python` any Python command line there); :func:`run_main` calls
-  ``app.cli.main(ARGV)`` in this process, for speed, with its output captured. All
-  three return a :class:`subprocess.CompletedProcess` (exit code, stdout, stderr).
+  ``app.cli.main(ARGV)`` in this process, for speed, with its output captured. The
+  subprocesses give a :class:`subprocess.CompletedProcess`, :func:`run_main` a
+  :class:`Ran` with the same ``returncode``, ``stdout`` and ``stderr`` (which unpacks
+  as ``code, out, err``).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, NamedTuple, TypeVar
 
 REPO = Path(__file__).resolve().parents[1]
 T = TypeVar("T")
@@ -77,7 +79,15 @@ def run_cli(*argv: str, timeout: float = 600.0, **kw: Any) -> subprocess.Complet
     return run_python("-m", "app.cli", *argv, timeout=timeout, **kw)
 
 
-def run_main(*argv: str) -> subprocess.CompletedProcess[str]:
+class Ran(NamedTuple):
+    """An in-process CLI call: its exit code and what it wrote."""
+
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+def run_main(*argv: str) -> Ran:
     """``lfd-studio ARGV`` in this process (``app.cli.main``), its stdout and stderr
     captured: the exit code and both texts, as :func:`run_cli` gives them (a usage
     error's ``SystemExit`` becomes its exit code, as a process's would)."""
@@ -89,4 +99,4 @@ def run_main(*argv: str) -> subprocess.CompletedProcess[str]:
             code = main(list(argv))
         except SystemExit as exc:
             code = exc.code if isinstance(exc.code, int) else int(exc.code is not None)
-    return subprocess.CompletedProcess(list(argv), code, out.getvalue(), err.getvalue())
+    return Ran(code, out.getvalue(), err.getvalue())

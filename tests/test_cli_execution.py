@@ -8,8 +8,8 @@ import re
 
 import pytest
 
-from app.cli import main
 from app.model_io import save_model
+from tests.support import run_main
 
 
 @pytest.fixture(scope="module")
@@ -17,16 +17,9 @@ def model_file(learned_model, tmp_path_factory):
     return str(save_model(learned_model, tmp_path_factory.mktemp("model") / "model.npz"))
 
 
-def _run(capsys, argv):
-    code = main(argv)
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-def test_execute_json_reports_success_under_vibration(capsys, model_file):
-    code, out, _ = _run(
-        capsys,
-        ["execute", "--model", model_file, "--vibration-hz", "1", "--amplitude-mm", "1", "--json"],
+def test_execute_json_reports_success_under_vibration(model_file):
+    code, out, _ = run_main(
+        "execute", "--model", model_file, "--vibration-hz", "1", "--amplitude-mm", "1", "--json"
     )
     assert code == 0
     res = json.loads(out)
@@ -35,11 +28,11 @@ def test_execute_json_reports_success_under_vibration(capsys, model_file):
     assert res["summary"]["controller"] == "admittance"
 
 
-def test_execute_takes_the_safety_stop_s_limits(capsys, model_file):
+def test_execute_takes_the_safety_stop_s_limits(model_file):
     """The same 1 mm vibration that succeeds above stops under a 0.5 mm limit; the stop
     names the limit it was given."""
     argv = ["execute", "--model", model_file, "--vibration-hz", "1", "--amplitude-mm", "1"]
-    code, out, _ = _run(capsys, [*argv, "--amplitude-limit-mm", "0.5", "--json"])
+    code, out, _ = run_main(*argv, "--amplitude-limit-mm", "0.5", "--json")
     assert code == 1
     res = json.loads(out)
     assert res["outcome"] == "stopped", res["summary"]["events"]
@@ -67,9 +60,9 @@ def test_execute_takes_the_safety_stop_s_limits(capsys, model_file):
         (["experiment", "vibration", "--frequencies", "1,x", "--out", "OUT"], "comma-separated"),
     ],
 )
-def test_bad_cli_input_gives_one_line_and_exit_2(capsys, model_file, tmp_path, argv, match):
+def test_bad_cli_input_gives_one_line_and_exit_2(model_file, tmp_path, argv, match):
     argv = [model_file if a == "MODEL" else str(tmp_path) if a == "OUT" else a for a in argv]
-    code, out, err = _run(capsys, argv)
+    code, out, err = run_main(*argv)
     assert code == 2
     assert out == ""
     lines = err.strip().splitlines()
@@ -77,22 +70,19 @@ def test_bad_cli_input_gives_one_line_and_exit_2(capsys, model_file, tmp_path, a
     assert re.search(match, lines[0])
 
 
-def test_experiment_vibration_writes_table_and_figures(capsys, model_file, tmp_path):
-    code, out, _ = _run(
-        capsys,
-        [
-            "experiment",
-            "vibration",
-            "--frequencies",
-            "1.0",
-            "--trials",
-            "2",
-            "--model",
-            model_file,
-            "--out",
-            str(tmp_path),
-            "--json",
-        ],
+def test_experiment_vibration_writes_table_and_figures(model_file, tmp_path):
+    code, out, _ = run_main(
+        "experiment",
+        "vibration",
+        "--frequencies",
+        "1.0",
+        "--trials",
+        "2",
+        "--model",
+        model_file,
+        "--out",
+        str(tmp_path),
+        "--json",
     )
     assert code == 0
     res = json.loads(out)
@@ -120,8 +110,8 @@ def test_experiment_vibration_writes_table_and_figures(capsys, model_file, tmp_p
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_experiment_disturbance_sweep_accuracy(capsys, model_file):
-    code, out, _ = _run(capsys, ["experiment", "disturbance", "--model", model_file, "--json"])
+def test_experiment_disturbance_sweep_accuracy(model_file):
+    code, out, _ = run_main("experiment", "disturbance", "--model", model_file, "--json")
     assert code == 0
     res = json.loads(out)
     assert len(res["cases"]) == 16

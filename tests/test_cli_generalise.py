@@ -3,21 +3,13 @@ real files), on a small experiment: 2 demonstrations at 2 jack poses, 1 + 1 new 
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 import re
 from pathlib import Path
 
 import pytest
 
-from app.cli import main
-
-
-def _run(capsys, argv):
-    code = main(argv)
-    out = capsys.readouterr()
-    return code, out.out, out.err
+from tests.support import run_main
 
 
 @pytest.fixture(scope="module")
@@ -25,11 +17,9 @@ def small(tmp_path_factory) -> tuple[dict, Path]:
     out = tmp_path_factory.mktemp("generalise")
     argv = ["experiment", "generalise", "--demos", "2", "--taught-poses", "2"]
     argv += ["--inside", "1", "--outside", "1", "--seed", "4", "--out", str(out), "--json"]
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(io.StringIO()):
-        code = main(argv)
+    code, text, _ = run_main(*argv)
     assert code == 0
-    return json.loads(buf.getvalue()), out
+    return json.loads(text), out
 
 
 def test_generalise_json_has_one_row_per_execution_and_rates(small):
@@ -53,21 +43,19 @@ def test_generalise_json_has_one_row_per_execution_and_rates(small):
     assert json.loads((out / "generalise.json").read_text())["rows"] == rows
 
 
-def test_execute_at_a_moved_jack_moves_the_tp_model(capsys, small):
+def test_execute_at_a_moved_jack_moves_the_tp_model(small):
     res, _ = small
     x, y, yaw = res["rows"][0]["pose"]  # the inside pose, where the TP model inserted
     assert res["rows"][0]["success"] and not res["rows"][1]["success"]
     pose = f"{x:.3f},{y:.3f},{yaw:.3f}"
-    code, text, _ = _run(
-        capsys, ["execute", "--model", res["models"]["tp"], "--fixture-pose", pose, "--json"]
+    code, text, _ = run_main(
+        "execute", "--model", res["models"]["tp"], "--fixture-pose", pose, "--json"
     )
     run = json.loads(text)
     assert code == 0 and run["outcome"] == "success" and run["dry_run"]["safe"]
     assert run["fixture_pose"] == pytest.approx({"x_mm": x, "y_mm": y, "yaw_deg": yaw}, abs=1e-3)
     # The plain model runs as taught: at the moved jack the dry run sees it hit the jack.
-    code, text, err = _run(
-        capsys, ["execute", "--model", res["models"]["plain"], "--fixture-pose", pose]
-    )
+    code, text, err = run_main("execute", "--model", res["models"]["plain"], "--fixture-pose", pose)
     assert code == 2 and text == "" and "dry run refused" in err
 
 
@@ -84,9 +72,9 @@ def test_execute_at_a_moved_jack_moves_the_tp_model(capsys, small):
         (["execute", "--model", "M.npz", "--fixture-pose", "1,2"], "--fixture-pose entry 1"),
     ],
 )
-def test_bad_generalise_input_gives_one_line_and_exit_2(capsys, tmp_path, argv, match):
+def test_bad_generalise_input_gives_one_line_and_exit_2(tmp_path, argv, match):
     argv = [str(tmp_path) if a == "OUT" else a for a in argv]
-    code, out, err = _run(capsys, argv)
+    code, out, err = run_main(*argv)
     assert code == 2 and out == ""
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("lfd-studio: error:")

@@ -12,16 +12,14 @@ from __future__ import annotations
 import json
 import re
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-from app.cli import _TASKS, main
+from app.cli import _TASKS
 from app.model_io import load_model, save_model
 from sim import BUILTIN_TASKS
-
-REPO = Path(__file__).resolve().parents[1]
+from tests.support import run_cli, run_main
 
 #: A 9 mm square peg with 0.15 mm per side, 12 mm deep: not a built-in task.
 SQUARE_PEG = """\
@@ -42,18 +40,6 @@ chamfer_mm = 1.0
 POSES = "0,0,0;12,-8,6;-10,10,-8"
 
 
-def _cli(*argv: str) -> subprocess.CompletedProcess[str]:
-    """``lfd-studio ARGV`` in its own process."""
-    return subprocess.run(
-        [sys.executable, "-m", "app.cli", *argv],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        timeout=600,
-        check=False,
-    )
-
-
 def _one_error_line(proc: subprocess.CompletedProcess[str], pattern: str) -> None:
     assert proc.returncode == 2, (proc.stdout, proc.stderr)
     assert proc.stdout == ""
@@ -70,13 +56,13 @@ def square(tmp_path_factory) -> dict[str, Path]:
     spec.write_text(SQUARE_PEG)
     demos = root / "demos"
     argv = ["demo", "synth", "--task", str(spec), "--count", "3", "--seed", "7"]
-    proc = _cli(*argv, "--fixture-poses", POSES, "--out", str(demos), "--json")
+    proc = run_cli(*argv, "--fixture-poses", POSES, "--out", str(demos), "--json")
     assert proc.returncode == 0, proc.stderr
     synth = json.loads(proc.stdout)
     assert synth["task"] == "peg_square_9" and synth["all_success"]
     model = root / "model.npz"
     argv = ["learn", "--demos", str(demos), "--clusters", "6", "--components", "8"]
-    proc = _cli(*argv, "--out", str(model), "--json")
+    proc = run_cli(*argv, "--out", str(model), "--json")
     assert proc.returncode == 0, proc.stderr
     learned = json.loads(proc.stdout)
     # REST's "auto": demonstrations at more than one jack pose learn a TP model.
@@ -98,7 +84,7 @@ def test_a_user_task_demonstrations_name_it(square):
 
 def test_a_user_task_model_executes_at_a_moved_jack(square):
     spec, model = str(square["spec"]), str(square["model"])
-    proc = _cli("execute", "--model", model, "--task", spec, "--fixture-pose", "6,4,3", "--json")
+    proc = run_cli("execute", "--model", model, "--task", spec, "--fixture-pose", "6,4,3", "--json")
     assert proc.returncode == 0, proc.stderr
     run = json.loads(proc.stdout)
     assert run["outcome"] == "success" and run["task"] == "peg_square_9"
@@ -109,7 +95,7 @@ def test_a_user_task_model_executes_at_a_moved_jack(square):
 def test_a_user_task_sweep_checks_every_jack_pose(square):
     argv = ["sweep", "--model", str(square["model"]), "--task", str(square["spec"])]
     argv += ["--grid", "jack_x_mm=-6,6", "--fixed", "jack_yaw_deg=4", "--backend", "serial"]
-    proc = _cli(*argv, "--json")
+    proc = run_cli(*argv, "--json")
     assert proc.returncode == 0, proc.stderr
     res = json.loads(proc.stdout)
     assert res["task"] == "peg_square_9" and res["backend"] == "threads"
@@ -119,8 +105,8 @@ def test_a_user_task_sweep_checks_every_jack_pose(square):
 
 def test_learn_task_frames_off_gives_a_plain_model(square, tmp_path):
     argv = ["learn", "--demos", str(square["demos"]), "--clusters", "6", "--components", "8"]
-    code = main([*argv, "--task-frames", "off", "--out", str(tmp_path / "plain.npz")])
-    assert code == 0
+    code, _, err = run_main(*argv, "--task-frames", "off", "--out", str(tmp_path / "plain.npz"))
+    assert code == 0, err
     plain = load_model(tmp_path / "plain.npz")
     assert plain.frame_names == () and plain.assembly_task == "peg_square_9"
 
@@ -128,16 +114,16 @@ def test_learn_task_frames_off_gives_a_plain_model(square, tmp_path):
 def test_a_model_on_another_task_s_cell_exits_2_naming_both(square):
     model = str(square["model"])
     _one_error_line(
-        _cli("execute", "--model", model, "--task", "usb_a"),
+        run_cli("execute", "--model", model, "--task", "usb_a"),
         r"taught on task 'peg_square_9' but the cell holds task 'usb_a'",
     )
     _one_error_line(
-        _cli("sweep", "--model", model, "--task", "rj45", "--grid", "shift_mm=1,2"),
+        run_cli("sweep", "--model", model, "--task", "rj45", "--grid", "shift_mm=1,2"),
         r"taught on task 'peg_square_9' but the cell holds task 'rj45'",
     )
     # Without --task, the model's own task, which is no built-in: its file is needed.
     _one_error_line(
-        _cli("execute", "--model", model), r"'peg_square_9', which is not built in.*--task"
+        run_cli("execute", "--model", model), r"'peg_square_9', which is not built in.*--task"
     )
 
 
@@ -164,29 +150,31 @@ def test_a_bad_task_exits_2_with_one_line(square, tmp_path, argv, says):
         "NEGATIVE": str(negative),
         "MISSING": str(tmp_path / "missing.toml"),
     }
-    _one_error_line(_cli(*[subs.get(str(a), str(a)) for a in argv]), says)
+    _one_error_line(run_cli(*[subs.get(str(a), str(a)) for a in argv]), says)
 
 
-def test_a_sweep_s_dry_run_checks_the_design_s_jack_poses(learned_model, tmp_path, capsys):
+def test_a_sweep_s_dry_run_checks_the_design_s_jack_poses(learned_model, tmp_path):
     """A plain RJ45 model stays where it was taught: at the default pose it is safe; with
     the jack 5 mm away (the part lands on the hole's top) the dry run refuses it, and the
     sweep names that pose."""
     model = str(save_model(learned_model, tmp_path / "rj45.npz"))
-    code = main(["sweep", "--model", model, "--grid", "jack_x_mm=0,5", "--backend", "serial"])
-    err = capsys.readouterr().err
+    code, _, err = run_main(
+        "sweep", "--model", model, "--grid", "jack_x_mm=0,5", "--backend", "serial"
+    )
     assert code == 2
     assert re.search(r"refused the reference with the jack at x_mm 5, y_mm 0, yaw_deg 0", err)
 
 
-def test_bench_sim_measures_the_task_s_cell(capsys):
-    assert main(["bench", "sim", "--task", "peg_round_12", "--json"]) == 0
-    figures = json.loads(capsys.readouterr().out)
+def test_bench_sim_measures_the_task_s_cell():
+    code, out, err = run_main("bench", "sim", "--task", "peg_round_12", "--json")
+    assert code == 0, err
+    figures = json.loads(out)
     assert figures["task"] == "peg_round_12"
     assert figures["rtf_contact"] > 1.0 and figures["contacts"] > 0
 
 
 def test_experiment_tasks_json_has_its_shape_and_outcomes(tmp_path):
-    proc = _cli(
+    proc = run_cli(
         "experiment", "tasks", "--task", "peg_rect_12", "--trials", "1", "--json",
         "--out", str(tmp_path),
     )  # fmt: skip

@@ -5,21 +5,15 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 from pathlib import Path
+
+from tests.support import run_python
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "stop_table.py"
 
 
 def _run(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, str(SCRIPT), *args],
-        check=False,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        cwd=SCRIPT.parents[1],
-    )
+    return run_python(str(SCRIPT), *args, timeout=300)
 
 
 def test_two_taught_references_on_two_processes_are_summarised_against_the_band():

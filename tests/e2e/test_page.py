@@ -19,6 +19,7 @@ from typing import Any
 from PIL import Image, ImageStat
 
 from tests.e2e.conftest import Studio, shot, without_viewer
+from tests.support import wait_for
 
 SAMPLE = [f"scripted seed {i}" for i in range(6)]
 VIBRATION = {"kind": "vibration", "amplitude_mm": 1.0, "frequency_hz": 1.0}
@@ -145,24 +146,29 @@ def test_embedded_viewer_renders_the_cell(
     page.frame_locator("#viewer").locator("canvas").first.wait_for(timeout=90_000)
     viewer = frame.element_handle().content_frame()
     assert viewer is not None
-    deadline = time.monotonic() + 90.0
-    spread = 0.0
-    png = b""
-    while time.monotonic() < deadline:
-        time.sleep(1.0)
+    pngs = [b""]
+
+    def spread() -> float:
         # only the 3-D canvas counts: viser's own panels must not make the centre vary
         viewer.evaluate(_SCENE_ONLY, True)
-        png = frame.screenshot()
+        pngs[0] = frame.screenshot()
         viewer.evaluate(_SCENE_ONLY, False)
-        spread = _center_stddev(png)
-        if spread > 12.0:
-            break
-    (artifacts / "page_viewer_scene_only.png").write_bytes(png)
-    shot(page, artifacts, "page_viewer")
-    assert spread > 12.0, f"the 3D view's centre is uniform (grey-level stddev {spread:.1f})"
+        return _center_stddev(pngs[0])
+
+    try:
+        wait_for(
+            spread,
+            lambda s: s > 12.0,
+            timeout=90.0,
+            period=1.0,
+            what="the 3D view's centre to vary (grey-level stddev over 12)",
+        )
+    finally:
+        (artifacts / "page_viewer_scene_only.png").write_bytes(pngs[0])
+        shot(page, artifacts, "page_viewer")
     # embedded, viser's panel starts collapsed to its title bar: the view is free
     viewer.get_by_text("LfD Studio").first.wait_for()
-    time.sleep(1.0)
+    time.sleep(1.0)  # time passes on purpose: the panel must stay collapsed through it
     assert not viewer.get_by_role("button", name="Take control").is_visible()
     page.click("#viewer-wide")  # the view across the page, the panels below
     page.wait_for_function("document.querySelector('.layout').classList.contains('wide')")

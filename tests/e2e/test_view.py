@@ -27,6 +27,7 @@ from app.viewer.preview import reference_at
 from tests.e2e.conftest import Studio
 from tests.e2e.test_page import _ready_model
 from tests.e2e.test_viewer import H, W, _camera, _open, _pixels, _select, _wait_text
+from tests.support import wait_for
 
 
 class Pinhole:
@@ -70,16 +71,20 @@ def _jack_in_view(
     uv = cam.project(top)
     radius = max(12.0, float(np.linalg.norm(cam.project(top + 0.004 * cam.r) - uv)))
     need = max(20, int(0.1 * np.pi * radius**2))
-    deadline = time.monotonic() + 15.0
-    while True:
-        a = _pixels(page, artifacts, f"camera-{name}")
-        if (n := _near(_dark(a), uv, radius)) >= need:
-            return a
-        assert time.monotonic() < deadline, (
-            f"{name}: no black jack at {uv.round()} ({n} dark pixels within {radius:.0f} px, "
-            f"want {need})"
-        )
-        time.sleep(1.0)
+    shots: list[np.ndarray] = []
+
+    def dark_pixels() -> int:
+        shots.append(_pixels(page, artifacts, f"camera-{name}"))
+        return _near(_dark(shots[-1]), uv, radius)
+
+    wait_for(
+        dark_pixels,
+        lambda n: n >= need,
+        timeout=15.0,
+        period=1.0,
+        what=f"{name}: a black jack at {uv.round()} ({need} dark pixels within {radius:.0f} px)",
+    )
+    return shots[-1]
 
 
 def test_each_camera_preset_frames_its_part_of_the_cell(

@@ -24,6 +24,7 @@ from PIL import Image
 from app.viewer.camera import CAMERA_FOV_DEG, camera_pose
 from app.viewer.gizmo import GIZMO_SCALE
 from tests.e2e.conftest import Studio, shot
+from tests.support import wait_for
 
 W, H = 1400, 900
 _READOUT = r"^F \(.*\) N · \|F\|"
@@ -77,10 +78,7 @@ def _camera(page: Any, label: str, name: str, expect: np.ndarray) -> None:
         seen = np.array(m.group(1).split(","), float) * 1e-3 if m else np.full(3, np.inf)
         return bool(np.abs(seen - expect).max() < 1e-3)
 
-    deadline = time.monotonic() + 30
-    while not there():
-        assert time.monotonic() < deadline, f"the camera did not reach the {name} preset"
-        time.sleep(0.3)
+    wait_for(there, timeout=30, period=0.3, what=f"the camera to reach the {name} preset")
     page.mouse.move(30, 880)  # off the scene
     time.sleep(1.5)  # software WebGL: a few frames
 
@@ -147,29 +145,36 @@ def _wait_text(page: Any, pattern: str, timeout: float = 60.0) -> str:
     finds it (a wait, then a second lookup, races a panel that redraws in between)."""
     found = re.compile(pattern)
     texts = page.get_by_text(found)
-    deadline = time.monotonic() + timeout
-    while True:
-        for text in texts.all_inner_texts():
-            if found.search(text):
-                return text
-        if time.monotonic() > deadline:
-            raise AssertionError(f"no text matching {pattern!r} on the page after {timeout} s")
-        time.sleep(0.1)
+    matching = wait_for(
+        lambda: [text for text in texts.all_inner_texts() if found.search(text)],
+        timeout=timeout,
+        period=0.1,
+        what=f"a text matching {pattern!r} on the page",
+    )
+    return matching[0]
 
 
 def _settled_text(page: Any, pattern: str, hold: float = 1.0, timeout: float = 30.0) -> str:
     """The text matching ``pattern`` once it has stayed the same for ``hold`` s (the
     panel's line follows the updates the browser sends, the last one a frame or two
     after the mouse is released)."""
-    deadline = time.monotonic() + timeout
     text = _wait_text(page, pattern)
     since = time.monotonic()
-    while time.monotonic() - since < hold:
-        assert time.monotonic() < deadline, f"{pattern!r} kept changing for {timeout} s"
-        time.sleep(0.2)
+
+    def unchanged_for() -> float:
+        nonlocal text, since
         now = _wait_text(page, pattern)
         if now != text:
             text, since = now, time.monotonic()
+        return time.monotonic() - since
+
+    wait_for(
+        unchanged_for,
+        lambda held: held >= hold,
+        timeout=timeout,
+        period=0.2,
+        what=f"{pattern!r} to stay the same for {hold} s",
+    )
     return text
 
 
