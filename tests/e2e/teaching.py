@@ -91,9 +91,9 @@ def tap(page: Any, press: Callable[[], Any], release: Callable[[], Any]) -> None
 def push(page: Any, on: Callable[[], float], off: Callable[[], float], seconds: float) -> float:
     """Hold a deflection for ``seconds``; the page's duration between the two [s]."""
     t_on = on()
-    time.sleep(seconds)
+    time.sleep(seconds)  # the thing measured: a deflection held this long
     t_off = off()
-    time.sleep(6 * SEND_S)  # the last moves land
+    passes(page, 7)  # the last moves land
     page.wait_for_function("window.lfdTeach.settled()")
     return (t_off - t_on) / 1e3
 
@@ -137,10 +137,10 @@ def insert_and_record(
     down()
     try:
         studio.wait(lambda: live(studio), lambda s: s["latch"], timeout=20, period=0.05)
-        time.sleep(press_s)
+        time.sleep(press_s)  # held on purpose: the press into the seated jack
     finally:
         stop()
-    time.sleep(0.3)
+    passes(page, 16)  # the loop sent the stop, 0.3 s of it
     page.evaluate("window.lfdTeach.lastDemo = null")
     record()
     page.wait_for_function("window.lfdTeach.lastDemo !== null", timeout=20_000)

@@ -10,7 +10,6 @@ second page's pad cannot move the robot while the first holds control.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from typing import Any
 
@@ -18,13 +17,13 @@ import numpy as np
 
 from tests.e2e.conftest import Studio
 from tests.e2e.teaching import (
-    SEND_S,
     check_scaled_move,
     device_page,
     insert_and_record,
     learns,
     live,
     pad,
+    passes,
     tap,
     target,
     teacher,
@@ -74,9 +73,9 @@ def test_held_rb_moves_the_target_at_the_scale_and_the_clutch_holds_it(
         scale=scale,
     )
     before = target(studio)
-    time.sleep(0.3)
+    passes(page, 16)  # 0.3 s of the page's loop
     pad(page, axes={3: 0.09})
-    time.sleep(0.3)
+    passes(page, 16)  # the loop read the push inside the dead zone, 0.3 s of it
     pad(page, axes={3: 0.0})
     assert np.allclose(target(studio), before, atol=1e-6)
 
@@ -86,10 +85,10 @@ def test_held_rb_moves_the_target_at_the_scale_and_the_clutch_holds_it(
     assert not live(studio)["held"]
     before = target(studio)
     pad(page, axes={0: -1.0})
-    time.sleep(0.4)
+    passes(page, 21)  # the loop read the push, 0.4 s of it, while let go
     pad(page, axes={0: 0.0}, buttons={RB: 1})
     wait_held(page)
-    time.sleep(0.2)
+    passes(page, 11)  # 0.2 s of the loop held again
     assert np.allclose(target(studio), before, atol=1e-6), (target(studio), before)
     # right stick down is -z, and B lets go while RB is still held
     check_scaled_move(
@@ -165,7 +164,7 @@ def test_a_second_page_cannot_move_the_robot_while_the_first_holds_control(
     second.wait_for_function(
         "window.lfdTeach.control.holder !== null && !window.lfdTeach.control.yours"
     )
-    time.sleep(0.5)
+    passes(second, 26)  # the second page's loop ran 0.5 s with its push
     assert np.allclose(target(studio), before, atol=1e-6)
     assert not teacher(second, "t.held")
     seat = teacher(first, "t.seat")
@@ -176,4 +175,4 @@ def test_a_second_page_cannot_move_the_robot_while_the_first_holds_control(
     pad(second, buttons={RB: 0}, axes={0: 0.0})
     pad(first, buttons={RB: 0})
     wait_held(first, False)
-    time.sleep(SEND_S * 3)
+    passes(first, 4)

@@ -7,7 +7,6 @@ reports (id 1: translation, three int16 LE; id 3: the buttons' bitmask).
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from typing import Any
 
@@ -21,6 +20,7 @@ from tests.e2e.teaching import (
     insert_and_record,
     learns,
     live,
+    passes,
     reset_home,
     tap,
     target,
@@ -72,7 +72,7 @@ def test_the_keyboard_moves_fine_and_inserts(
     wait_held(page, False)
     page.wait_for_selector(engaged, state="detached")
     before = target(studio)
-    time.sleep(0.3)
+    passes(page, 16)  # 0.3 s of the page's loop
     assert np.allclose(target(studio), before, atol=1e-6)  # released: nothing moves
     kb.press("Escape")
     # (the W move above re-grabbed after a release: the target moved by exactly the scaled
@@ -122,11 +122,11 @@ def test_a_spacemouse_over_webhid_moves_and_inserts(
     wait_held(page, False)
     before = target(studio)
     axes(-FULL, 0, 0)()
-    time.sleep(0.3)
+    passes(page, 16)  # the loop read the push, 0.3 s of it, while let go
     axes(0, 0, 0)()
     toggle_engage()
     wait_held(page)
-    time.sleep(0.2)
+    passes(page, 11)  # 0.2 s of the loop engaged again
     assert np.allclose(target(studio), before, atol=1e-6)
     toggle_engage()
     wait_held(page, False)

@@ -122,6 +122,7 @@ def _drag(
     notification matching it must show while the button is held (software WebGL makes
     each step slow, so a short-lived notice may be gone by the end); ``held()`` runs
     just before the release."""
+    # the pauses pace the drag as a hand's (software WebGL: a frame per step at most)
     page.mouse.move(*start)
     time.sleep(0.3)
     page.mouse.down()
@@ -283,7 +284,7 @@ def test_second_browser_watches_and_cannot_move_the_robot(
         notice=r"Watching",
         held=lambda: moved.append(_pixels(second, artifacts, "control-second-1-dragging")),
     )
-    time.sleep(1.0)
+    time.sleep(1.0)  # time passes on purpose: the watcher's drag must move nothing in it
     np.testing.assert_allclose(_state(studio)["target"], before, atol=1e-6)
     assert not _state(studio)["held"]
     # The watcher's own gizmo did move under the mouse (nobody else's)...
