@@ -8,7 +8,8 @@ from collections.abc import Iterator
 
 import pytest
 
-from app.cli import _parser, main
+from app.cli import _parser
+from tests.support import run_main
 
 #: A value argparse alone reads as an unknown option (it is no negative number).
 VALUE = "-40,25,-28"
@@ -80,7 +81,8 @@ def test_options_and_numbers_are_read_as_before():
         _parser().parse_args(["execute", "--model", "--json"])
 
 
-def test_a_bad_negative_pose_is_judged_by_the_command_not_the_parser(tmp_path, capsys):
-    code = main(["execute", "--model", str(tmp_path / "none.npz"), "--fixture-pose", VALUE])
-    err = capsys.readouterr().err
+def test_a_bad_negative_pose_is_judged_by_the_command_not_the_parser(tmp_path):
+    code, _, err = run_main(
+        "execute", "--model", str(tmp_path / "none.npz"), "--fixture-pose", VALUE
+    )
     assert code == 2 and "unrecognized arguments" not in err and "expected one" not in err

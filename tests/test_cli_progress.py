@@ -5,8 +5,8 @@ from __future__ import annotations
 import io
 import json
 
-from app.cli import main
 from app.commands._progress import Progress
+from tests.support import run_main
 
 
 def test_progress_draws_one_bar_per_label_in_turn_and_nothing_when_quiet():
@@ -27,12 +27,12 @@ def test_progress_draws_one_bar_per_label_in_turn_and_nothing_when_quiet():
     assert quiet.getvalue() == ""
 
 
-def test_demo_synth_shows_a_bar_and_is_quiet_under_json(tmp_path, capsys):
-    assert main(["demo", "synth", "--count", "1", "--out", str(tmp_path / "a")]) == 0
-    err = capsys.readouterr().err
+def test_demo_synth_shows_a_bar_and_is_quiet_under_json(tmp_path):
+    code, _, err = run_main("demo", "synth", "--count", "1", "--out", str(tmp_path / "a"))
+    assert code == 0
     assert "demonstrations: 100%|" in err and "1/1 [" in err, err
     assert "demo_000.npz: seed 0" in err  # each finished demonstration, above the bar
-    assert main(["demo", "synth", "--count", "1", "--json", "--out", str(tmp_path / "b")]) == 0
-    captured = capsys.readouterr()
-    assert captured.err == ""
-    assert json.loads(captured.out)["count"] == 1
+    captured = run_main("demo", "synth", "--count", "1", "--json", "--out", str(tmp_path / "b"))
+    assert captured.returncode == 0
+    assert captured.stderr == ""
+    assert json.loads(captured.stdout)["count"] == 1

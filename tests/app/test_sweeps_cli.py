@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from app.cli import main
 from app.model_io import save_model
+from tests.support import run_main
 
 
 @pytest.fixture(scope="module")
@@ -17,14 +17,14 @@ def model_file(learned_model, tmp_path_factory):
     return str(path)
 
 
-def test_a_sweep_matches_single_execute_calls_case_for_case(model_file, tmp_path, capsys):
+def test_a_sweep_matches_single_execute_calls_case_for_case(model_file, tmp_path):
     out = tmp_path / "out"
-    code = main(
-        ["sweep", "--model", model_file, "--grid", "amplitude_mm=0.5:2.0:2"]
-        + ["--grid", "frequency_hz=0.5,2", "--workers", "2", "--out", str(out), "--json"]
+    code, text, _ = run_main(
+        *["sweep", "--model", model_file, "--grid", "amplitude_mm=0.5:2.0:2"],
+        *["--grid", "frequency_hz=0.5,2", "--workers", "2", "--out", str(out), "--json"],
     )
     assert code == 0
-    result = json.loads(capsys.readouterr().out)
+    result = json.loads(text)
     rows = result["rows"]
     assert [r["params"] for r in rows] == [
         {"amplitude_mm": a, "frequency_hz": f} for a in (0.5, 2.0) for f in (0.5, 2.0)
@@ -32,11 +32,11 @@ def test_a_sweep_matches_single_execute_calls_case_for_case(model_file, tmp_path
     assert sum(result["outcomes"].values()) == 4 and result["outcomes"]["error"] == 0
     for row in rows:
         p = row["params"]
-        code = main(
-            ["execute", "--model", model_file, "--json"]
-            + ["--vibration-hz", str(p["frequency_hz"]), "--amplitude-mm", str(p["amplitude_mm"])]
+        code, text, _ = run_main(
+            *["execute", "--model", model_file, "--json"],
+            *["--vibration-hz", str(p["frequency_hz"]), "--amplitude-mm", str(p["amplitude_mm"])],
         )
-        s = json.loads(capsys.readouterr().out)["summary"]
+        s = json.loads(text)["summary"]
         assert code == (0 if s["outcome"] == "success" else 1)
         assert row["outcome"] == s["outcome"]
         assert row["classification"] == s["classification"]
@@ -64,6 +64,7 @@ def test_a_sweep_matches_single_execute_calls_case_for_case(model_file, tmp_path
         ([], "exactly one of"),
     ],
 )
-def test_bad_designs_exit_2_naming_what_is_allowed(model_file, args, says, capsys):
-    assert main(["sweep", "--model", model_file, *args]) == 2
-    assert says in capsys.readouterr().err
+def test_bad_designs_exit_2_naming_what_is_allowed(model_file, args, says):
+    code, _, err = run_main("sweep", "--model", model_file, *args)
+    assert code == 2
+    assert says in err

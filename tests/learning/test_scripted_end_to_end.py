@@ -6,8 +6,8 @@ import json
 
 import numpy as np
 
-from app.cli import main
 from sim import Cell
+from tests.support import run_main
 
 
 def test_reference_goes_from_above_the_jack_to_full_depth(learned_model):
@@ -54,31 +54,27 @@ def test_covariance_narrows_near_the_jack(learned_model):
     assert near < 0.5 * far
 
 
-def test_learn_cli_on_demo_synth_output(tmp_path, capsys):
+def test_learn_cli_on_demo_synth_output(tmp_path):
     demos = tmp_path / "demos"
-    assert (
-        main(["demo", "synth", "--count", "3", "--seed", "4", "--out", str(demos), "--json"]) == 0
-    )
-    capsys.readouterr()
+    argv = ["demo", "synth", "--count", "3", "--seed", "4", "--out", str(demos), "--json"]
+    assert run_main(*argv).returncode == 0
     out = tmp_path / "model.npz"
-    code = main(
-        [
-            "learn",
-            "--demos",
-            str(demos),
-            "--clusters",
-            "6",
-            "--components",
-            "8",
-            "--out",
-            str(out),
-            "--json",
-        ]
+    code, text, _ = run_main(
+        "learn",
+        "--demos",
+        str(demos),
+        "--clusters",
+        "6",
+        "--components",
+        "8",
+        "--out",
+        str(out),
+        "--json",
     )
     assert code == 0
-    summary = json.loads(capsys.readouterr().out)
+    summary = json.loads(text)
     assert summary["n_demos"] == 3 and summary["clusters"] == 6 and summary["components"] == 8
     assert out.is_file()
-    code = main(["learn", "--demos", str(tmp_path / "missing"), "--out", str(out)])
+    code, _, err = run_main("learn", "--demos", str(tmp_path / "missing"), "--out", str(out))
     assert code == 2
-    assert "does not exist" in capsys.readouterr().err
+    assert "does not exist" in err
