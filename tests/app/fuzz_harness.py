@@ -20,6 +20,8 @@ from schemathesis.config import SchemathesisConfig  # noqa: E402
 from schemathesis.engine import events  # noqa: E402
 from schemathesis.engine import from_schema as engine_for  # noqa: E402
 
+from tests.support import wait_for  # noqa: E402
+
 TOKEN = "fuzz-token-0123456789"
 AUTH = {"Authorization": f"Bearer {TOKEN}"}
 SEED_SESSION = "fuzz-seed"
@@ -239,13 +241,13 @@ class Fuzz:
         return self.app.state.studio
 
     def wait_job(self, job_id: int, timeout: float = 180.0) -> dict[str, Any]:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            job = self.client.get(f"/api/jobs/{job_id}").json()
-            if job["status"] not in ("queued", "running"):
-                return job
-            time.sleep(0.1)
-        raise AssertionError(f"job {job_id} did not finish in {timeout} s")
+        return wait_for(
+            lambda: self.client.get(f"/api/jobs/{job_id}").json(),
+            lambda job: job["status"] not in ("queued", "running"),
+            timeout,
+            0.1,
+            what=f"job {job_id} to finish",
+        )
 
     def idle(self, timeout: float = 240.0) -> None:
         """Wait until no job runs, stop a recording or a live run the fuzzer left going."""
@@ -257,10 +259,13 @@ class Fuzz:
         for sweep in st.store.sweeps.list():
             if sweep["active"]:
                 self.client.post(f"/api/sweeps/{sweep['id']}/stop", headers=AUTH)
-        deadline = time.monotonic() + timeout
-        while any(j.active for j in st.jobs.list()) or st.runs.active is not None:
-            assert time.monotonic() < deadline, [j.as_dict() for j in st.jobs.list() if j.active]
-            time.sleep(0.2)
+        wait_for(
+            lambda: ([j.as_dict() for j in st.jobs.list() if j.active], st.runs.active),
+            lambda busy: not busy[0] and busy[1] is None,
+            timeout,
+            0.2,
+            what="no job or run active (the active jobs, the active run)",
+        )
         st.writer.call(lambda: None)  # every queued write has landed
 
 
