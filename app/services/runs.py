@@ -15,6 +15,7 @@ next start.
 from __future__ import annotations
 
 import threading
+from concurrent.futures import CancelledError
 from typing import Any
 
 import numpy as np
@@ -270,6 +271,11 @@ class RunService:
             st.writer.call(self._store_events, run_id, result.record.events[sent[0] :])
             st.writer.call(self._finish, run_id, result)
             return {"run_id": run_id, "outcome": result.outcome}
+        except CancelledError:
+            # stopped before a worker took it up: a stop, not a failure
+            if runs.get(run_id)["active"]:
+                runs.finish(run_id, "stopped", outcome={"stopped": "before it started"})
+            return {"run_id": run_id, "outcome": "stopped"}
         except BaseException as exc:
             if runs.get(run_id)["active"]:
                 runs.finish(run_id, "failed", outcome={"error": f"{type(exc).__name__}: {exc}"})

@@ -133,8 +133,10 @@ if (location.port === "{port}") {{
   const gap = 1000 / {fps};
   const queued = new Map();
   let ids = 0, timer = null, last = -Infinity;
+  window.__frames = 0;  // frames drawn: drawn() waits on it
   const flush = (t) => {{
     timer = null;
+    window.__frames += 1;
     last = performance.now();
     const callbacks = [...queued.values()];
     queued.clear();
@@ -152,6 +154,17 @@ if (location.port === "{port}") {{
   }};
   window.cancelAnimationFrame = (id) => {{ queued.delete(id); }};
 }}"""
+
+
+def drawn(page: Any, frames: int = 2, timeout_s: float = 15.0) -> None:
+    """Wait until the 3-D view (a page on the viser port, with the frame cap) has drawn
+    ``frames`` frames since now: a change made before the call is on the screen."""
+    since = page.evaluate("window.__frames")
+    page.wait_for_function(
+        "([since, n]) => window.__frames >= since + n",
+        arg=[since, frames],
+        timeout=timeout_s * 1e3,
+    )
 
 
 @pytest.fixture

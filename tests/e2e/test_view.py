@@ -15,7 +15,6 @@ sample's expected |F|.
 from __future__ import annotations
 
 import re
-import time
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +23,7 @@ import numpy as np
 from app.viewer.camera import preset
 from app.viewer.overlay_geometry import force_colors
 from app.viewer.preview import reference_at
-from tests.e2e.conftest import Studio
+from tests.e2e.conftest import Studio, drawn
 from tests.e2e.test_page import _ready_model
 from tests.e2e.test_viewer import H, W, _camera, _open, _pixels, _select, _wait_text
 from tests.support import wait_for
@@ -156,11 +155,11 @@ def test_the_tube_shows_its_force_colours_around_the_taught_path(
     page.get_by_role("button", name="Show tube").click()
     _wait_text(page, r"Scene: .*tube: \d+ ellipsoids", timeout=30)
     _wait_text(page, r"tube: expected \|F\|", timeout=30)  # the legend
-    time.sleep(2.0)
+    drawn(page)
     shown = _pixels(page, artifacts, "tube-shown")
     page.get_by_role("button", name="Hide tube").click()
     studio.wait(lambda: "tube:" in _wait_text(page, r"^Scene:"), lambda v: not v, timeout=30)
-    time.sleep(2.0)
+    drawn(page)
     hidden = _pixels(page, artifacts, "tube-hidden")
     page.get_by_role("button", name="Show tube").click()  # leave it drawn for the next test
 

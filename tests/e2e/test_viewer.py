@@ -23,7 +23,7 @@ from PIL import Image
 
 from app.viewer.camera import CAMERA_FOV_DEG, camera_pose
 from app.viewer.gizmo import GIZMO_SCALE
-from tests.e2e.conftest import Studio, shot
+from tests.e2e.conftest import Studio, drawn, shot
 from tests.support import wait_for
 
 W, H = 1400, 900
@@ -64,7 +64,7 @@ def _open(new_page: Any, studio: Studio) -> Any:
     page.goto(studio.viser_url)
     page.get_by_role("button", name="Take control").wait_for()
     page.get_by_text("Scene: force arrow").wait_for()
-    time.sleep(2.0)  # the first frames of software WebGL
+    drawn(page)  # the first frames of software WebGL
     return page
 
 
@@ -80,7 +80,7 @@ def _camera(page: Any, label: str, name: str, expect: np.ndarray) -> None:
 
     wait_for(there, timeout=30, period=0.3, what=f"the camera to reach the {name} preset")
     page.mouse.move(30, 880)  # off the scene
-    time.sleep(1.5)  # software WebGL: a few frames
+    drawn(page)
 
 
 def _pixels(page: Any, artifacts: Path, name: str) -> np.ndarray:

@@ -11,7 +11,6 @@ import mujoco
 import numpy as np
 import pytest
 
-from app.cli import main as cli
 from sim import Cell, Demonstration, FixturePose, InvalidDemonstration
 from sim.cell.fixture import aligned_rotation
 from sim.cell.kinematics import R_DOWN, orientation_error
@@ -19,6 +18,7 @@ from sim.teaching.demonstration import ARRAY_FIELDS
 from sim.teaching.demonstrator import synthesize, synthesize_many
 from sim.teaching.haptic import HapticMapping
 from sim.teaching.recorder import Recorder
+from tests.support import Ran, run_main
 
 POSES = [FixturePose.from_mm_deg(40.0, -30.0, 25.0), FixturePose.from_mm_deg(-50.0, 45.0, -30.0)]
 
@@ -127,18 +127,15 @@ def test_default_pose_demonstrations_are_unchanged_in_form(cell: Cell) -> None:
     assert demo.metadata()["fixture_pose"] == {"x": 0.0, "y": 0.0, "yaw": 0.0}
 
 
-def _synth(tmp: Path, *extra: str) -> int:
-    return cli(["demo", "synth", "--out", str(tmp), "--json", *extra])
+def _synth(tmp: Path, *extra: str) -> Ran:
+    return run_main("demo", "synth", "--out", str(tmp), "--json", *extra)
 
 
-def test_cli_fixture_poses_and_random_poses(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_cli_fixture_poses_and_random_poses(tmp_path: Path) -> None:
     out = tmp_path / "listed"
-    assert (
-        _synth(out, "--count", "3", "--seed", "1", "--fixture-poses", "40,-30,25; -50,45,-30") == 0
-    )
-    report = json.loads(capsys.readouterr().out)
+    ran = _synth(out, "--count", "3", "--seed", "1", "--fixture-poses", "40,-30,25; -50,45,-30")
+    assert ran.returncode == 0, ran.stderr
+    report = json.loads(ran.stdout)
     got = [r["fixture_pose"] for r in report["demonstrations"]]
     assert got == [
         {"x_mm": 40.0, "y_mm": -30.0, "yaw_deg": 25.0},
@@ -152,10 +149,12 @@ def test_cli_fixture_poses_and_random_poses(
     assert index["demonstrations"][0]["fixture_pose"]["yaw"] == pytest.approx(math.radians(25))
 
     rnd = tmp_path / "random"
-    assert _synth(rnd, "--count", "2", "--seed", "5", "--random-poses", "2") == 0
-    first = json.loads(capsys.readouterr().out)["demonstrations"]
-    assert _synth(tmp_path / "again", "--count", "2", "--seed", "5", "--random-poses", "2") == 0
-    assert json.loads(capsys.readouterr().out)["demonstrations"] == first  # seeded
+    ran = _synth(rnd, "--count", "2", "--seed", "5", "--random-poses", "2")
+    assert ran.returncode == 0, ran.stderr
+    first = json.loads(ran.stdout)["demonstrations"]
+    again = _synth(tmp_path / "again", "--count", "2", "--seed", "5", "--random-poses", "2")
+    assert again.returncode == 0, again.stderr
+    assert json.loads(again.stdout)["demonstrations"] == first  # seeded
     for row in first:
         p = row["fixture_pose"]
         assert abs(p["x_mm"]) <= 30 and abs(p["y_mm"]) <= 30 and abs(p["yaw_deg"]) <= 15
@@ -176,10 +175,9 @@ def test_cli_fixture_poses_and_random_poses(
         (["--random-poses", "2", "--fixture-poses", "0,0,0"], "not both"),
     ],
 )
-def test_cli_bad_poses_exit_2_with_one_line(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], match: str
-) -> None:
-    assert _synth(tmp_path / "bad", "--count", "1", *args) == 2
-    err = capsys.readouterr().err.strip()
+def test_cli_bad_poses_exit_2_with_one_line(tmp_path: Path, args: list[str], match: str) -> None:
+    ran = _synth(tmp_path / "bad", "--count", "1", *args)
+    assert ran.returncode == 2
+    err = ran.stderr.strip()
     assert len(err.splitlines()) == 1 and match in err, err
     assert not (tmp_path / "bad").exists()  # refused before anything was written

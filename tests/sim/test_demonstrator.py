@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from scipy.signal import savgol_filter, welch
 
-from app.cli import main as cli
 from sim import Cell, Demonstration, InvalidParameter
 from sim.teaching.demonstrator import DemonstratorConfig, synthesize, synthesize_many
+from tests.support import run_main
 
 SEEDS = range(6)
 
@@ -130,12 +130,11 @@ def test_bad_parameters_are_refused(cell: Cell) -> None:
         DemonstratorConfig(update_period=0.5)
 
 
-def test_cli_demo_synth_writes_files_and_json(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_cli_demo_synth_writes_files_and_json(tmp_path: Path) -> None:
     out = tmp_path / "demos"
-    assert cli(["demo", "synth", "--count", "2", "--seed", "0", "--out", str(out), "--json"]) == 0
-    report = json.loads(capsys.readouterr().out)
+    ran = run_main("demo", "synth", "--count", "2", "--seed", "0", "--out", str(out), "--json")
+    assert ran.returncode == 0, ran.stderr
+    report = json.loads(ran.stdout)
     assert report["count"] == 2 and report["all_success"]
     rows = report["demonstrations"]
     assert [r["file"] for r in rows] == ["demo_000.npz", "demo_001.npz"]
@@ -147,7 +146,7 @@ def test_cli_demo_synth_writes_files_and_json(
         assert demo.success and row["success"] and demo.seed == row["seed"]
         assert row["duration_s"] == pytest.approx(demo.duration, abs=1e-3)
         assert row["peak_force_n"] == pytest.approx(demo.peak_force, abs=1e-3)
-    assert cli(["demo", "synth", "--count", "101", "--out", str(out)]) == 2
-    assert "--count must be within [1, 100]" in capsys.readouterr().err
-    assert cli(["demo", "synth", "--rate", "5000", "--out", str(out)]) == 2
-    assert "[50, 1000] Hz" in capsys.readouterr().err
+    code, _, err = run_main("demo", "synth", "--count", "101", "--out", str(out))
+    assert code == 2 and "--count must be within [1, 100]" in err
+    code, _, err = run_main("demo", "synth", "--rate", "5000", "--out", str(out))
+    assert code == 2 and "[50, 1000] Hz" in err
