@@ -31,9 +31,11 @@ from app.schemas.base import (  # noqa: F401 - part of this module's API
     ErrorOut,
     Finite,
     Int,
+    JobId,
     Out,
     SessionName,
     Vec3,
+    WithJob,
 )
 from app.schemas.fixture import (  # noqa: F401 - part of this module's API
     FIXTURE_XY_MM,
@@ -301,7 +303,7 @@ class LearnIn(Body):
     )
 
 
-class ModelOut(Out):
+class ModelOut(WithJob):
     id: int
     session_id: int
     status: Literal["learning", "ready", "failed", "interrupted"]
@@ -310,7 +312,7 @@ class ModelOut(Out):
     error: str | None
     created: float
     finished: float | None
-    job_id: int | None = Field(
+    job_id: JobId = Field(
         None, description="the job that learns it (GET /api/jobs/{id}; while it works)"
     )
     progress: dict[str, Any] | None = Field(None, description="{stage, fraction} while learning")

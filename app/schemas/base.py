@@ -4,7 +4,16 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, Strict
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    SerializerFunctionWrapHandler,
+    Strict,
+    WithJsonSchema,
+    model_serializer,
+)
 
 #: A finite JSON number (an integer is one; a boolean or a string is not).
 Finite = Annotated[float, Strict(), Field(allow_inf_nan=False)]
@@ -57,6 +66,24 @@ class Out(BaseModel):
     """Base of responses."""
 
     model_config = ConfigDict(extra="allow")
+
+
+#: The id of the job that works on a resource: present while the work goes on, absent
+#: (never null) otherwise (:class:`WithJob`), so a client following it never reads
+#: ``/api/jobs/null``.
+JobId = Annotated[int | None, WithJsonSchema({"type": "integer", "minimum": 1})]
+
+
+class WithJob(Out):
+    """A response of a resource that work makes: its ``job_id`` (:data:`JobId`) is left
+    out while no job works on it."""
+
+    @model_serializer(mode="wrap")
+    def _without_idle_job(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        out = handler(self)
+        if "job_id" in out and out["job_id"] is None:
+            del out["job_id"]
+        return out
 
 
 class ErrorOut(BaseModel):

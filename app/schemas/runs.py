@@ -13,8 +13,9 @@ from app.schemas.base import (
     Body,
     Finite,
     Int,
-    Out,
+    JobId,
     SessionName,
+    WithJob,
 )
 from sim.evaluation.config import STOP_LIMITS
 
@@ -135,7 +136,7 @@ class RunIn(Body):
     )
 
 
-class RunOut(Out):
+class RunOut(WithJob):
     id: int
     session_id: int
     model_id: int | None
@@ -149,7 +150,7 @@ class RunOut(Out):
     started: float | None
     finished: float | None
     events: Any = Field(description="the events (GET one run) or their number (lists)")
-    job_id: int | None = Field(
+    job_id: JobId = Field(
         None,
         description="the job that executes it headless (GET /api/jobs/{id}; while it "
         "works); null for a real-time run (the live cell executes it)",

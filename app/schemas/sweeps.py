@@ -7,7 +7,7 @@ from typing import Annotated, Any, Literal, cast
 from pydantic import ConfigDict, Field, WithJsonSchema
 from pydantic.config import JsonDict
 
-from app.schemas.base import Body, Finite, Int, Out, SessionName
+from app.schemas.base import Body, Finite, Int, JobId, SessionName, WithJob
 from app.schemas.sweep_design import DESIGN_ONE_OF, FIXED_SCHEMA, GRID_SCHEMA, RANDOM_SCHEMA
 from sim.experiments.sweep_axes import AXES
 
@@ -61,7 +61,7 @@ class SweepIn(Body):
         return {k: data[k] for k in SWEEP_DESIGN_FIELDS if data[k] is not None}
 
 
-class SweepOut(Out):
+class SweepOut(WithJob):
     id: int
     session_id: int
     model_id: int | None
@@ -78,7 +78,7 @@ class SweepOut(Out):
     started: float | None
     finished: float | None
     axes: list[str] = Field(description="the swept axes, in design order")
-    job_id: int | None = Field(
+    job_id: JobId = Field(
         None, description="the job that runs it (GET /api/jobs/{id}; while it works)"
     )
     rows: list[dict[str, Any]] | None = Field(
