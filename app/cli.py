@@ -136,6 +136,33 @@ def _parser() -> argparse.ArgumentParser:
     _add_json(p)
     p.set_defaults(handler="app.commands.execute")
 
+    skill = sub.add_parser("skill", help="skill files for a robot").add_subparsers(
+        dest="skill_command", metavar="ACTION", required=True
+    )
+    p = skill.add_parser("export", help="a model at a jack pose as a skill file (.npz)")
+    p.add_argument("--model", required=True)
+    p.add_argument("--fixture-pose", default=None, help='"x_mm,y_mm,yaw_deg" (default pose)')
+    p.add_argument("--out", required=True, help="skill file to write (.npz)")
+    p.add_argument("--force-limit-n", type=float, default=None, help="stop above [N] (25)")
+    p.add_argument("--amplitude-limit-mm", type=float, default=None, help="(1.0)")
+    p.add_argument("--amplitude-band-mm", type=float, default=None, help="(the play)")
+    _add_task(p, "the model's")
+    _add_json(p)
+    p.set_defaults(handler="app.commands.skill")
+
+    p = sub.add_parser("deploy", help="execute a skill file on a Franka through franky")
+    p.add_argument("--skill", required=True, help="skill file (.npz)")
+    p.add_argument("--robot", required=True, help="the robot's host name or address")
+    p.add_argument(
+        "--jack-pose", required=True, help='"X,Y,Z,YAW": the jack\'s mouth in the base [mm, deg]'
+    )
+    p.add_argument("--dry-run", action="store_true", help="only move to the approach pose")
+    p.add_argument("--period-ms", type=float, default=1.0, help="outer loop period (1 ms)")
+    p.add_argument("--data", default=None, help="store folder to record the run in")
+    p.add_argument("--session", default="robot", help="store session of the run (robot)")
+    _add_json(p)
+    p.set_defaults(handler="app.commands.deploy")
+
     exp = sub.add_parser("experiment", help="the paper's experiments").add_subparsers(
         dest="experiment_command", metavar="NAME", required=True
     )

@@ -1,0 +1,1 @@
+"""A real robot for deploy: the Franka through franky (``franky-control``, libfranka)."""

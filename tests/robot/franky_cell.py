@@ -1,0 +1,198 @@
+"""The suite's robot: franky-sim's MuJoCo FR3 with the task's table, fixture and jack in its
+scene, the plug on its flange, serving the libfranka protocol on a loopback address.
+
+Run as ``python -m tests.robot.franky_cell HOST X_MM Y_MM YAW_DEG`` (the jack's mouth
+centre in the robot's base frame). Built with franky-sim's scene API: the studio's parts
+(:func:`sim.cell._spec_parts.add_fixture`, the plug of :mod:`sim.cell.scene`) are composed
+with ``MjSpec``, written as MJCF and appended to ``sim.worldbody`` (table, fixture) and to
+the FR3's link 7 at the flange (the plug, with the skill's tool offset: 0.1 m along the
+flange axis). franky-sim leaves ``O_F_ext_hat_K`` at zero; :class:`ContactRobot` reports
+the contact force on the plug there, as a real Franka's estimate would. The fixture's
+slide follows commands read from stdin, one per line, each answered ``ok`` (or JSON):
+``vibrate A_MM F_HZ`` (a vibration from the moment the plug is 1 mm into the jack),
+``still``, ``reset`` (the arm back at its initial joints), ``status`` (JSON: the deepest
+insertion [m] and the peak contact |F| [N] since the reset), ``quit``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import threading
+import xml.etree.ElementTree as ET
+from dataclasses import replace
+
+import franky_sim
+import mujoco
+import numpy as np
+from franky_sim.mujoco_simulator import FrankaMujocoRobot, MujocoSimulator
+
+from sim.cell._spec_parts import PLUG_BITS, TABLE_BITS, add_fixture, box
+from sim.cell.geometry import CellGeometry
+from sim.cell.task import load_task
+
+#: The flange-to-plug-top distance of the studio's cell (sim.cell.scene._add_plug).
+_ADAPTER = 0.070
+
+
+class ContactRobot(FrankaMujocoRobot):
+    """franky-sim's FR3 whose state reports ``O_F_ext_hat_K``: the contact wrench on the
+    plug (force [N], torque about the TCP [N m], base frame) the harness last measured."""
+
+    wrench: tuple[float, ...] = (0.0,) * 6
+
+    @property
+    def state(self):  # type: ignore[override]
+        return super().state.replace(O_F_ext_hat_K=self.wrench)
+
+
+class CellSim(MujocoSimulator):
+    """MujocoSimulator whose robots are :class:`ContactRobot`."""
+
+    def add_robot(self, *args, **kwargs):  # type: ignore[override]
+        robot = super().add_robot(*args, **kwargs)
+        robot.__class__ = ContactRobot
+        return robot
+
+
+def _parts_xml(g: CellGeometry, yaw: float) -> ET.Element:
+    """The table, fixture and plug composed with MjSpec, as an MJCF tree."""
+    spec = mujoco.MjSpec()
+    world = spec.worldbody
+    table = box(world, "table", (0.6, 0.6, 0.02), (0.3, 0, -0.02), (0.45, 0.36, 0.28, 1),
+                TABLE_BITS, g)
+    table.contype = TABLE_BITS
+    add_fixture(world, g)
+    fixture = spec.body("fixture")
+    fixture.quat = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
+    plug = world.add_body(name="plug", pos=[0, 0, 0.107 + _ADAPTER])
+    tip = 0.008 + g.plug_length
+    hx, hy, hz = g.plug_width / 2, g.plug_height / 2, g.plug_length / 2
+    body = box(plug, "plug_body", (hx, hy, hz), (0, 0, tip - hz), (0.85, 0.9, 0.95, 1),
+               PLUG_BITS | TABLE_BITS, g)
+    body.mass = g.plug_mass
+    plug.add_site(name="tcp", pos=[0, 0, tip], size=[0.002, 0, 0])
+    return ET.fromstring(spec.to_xml())
+
+
+def build(x: float, y: float, yaw: float) -> tuple[CellSim, CellState]:
+    g = replace(load_task("rj45").geometry, jack_xy=(x, y), latch=False)
+    sim = CellSim()
+    option = sim.scene.find("option")
+    if option is None:
+        option = ET.SubElement(sim.scene, "option")
+    option.set("integrator", "implicitfast")
+    option.set("cone", "elliptic")
+    option.set("impratio", "5")
+    robot = sim.add_robot()
+    parts = _parts_xml(g, yaw).find("worldbody")
+    assert parts is not None
+    link7 = next(b for b in sim.worldbody.iter("body") if b.get("name") == "robot0_fr3_link7")
+    for child in list(parts):
+        if child.get("name") == "plug":
+            child.set("pos", f"0 0 {0.107 + _ADAPTER}")
+            child.set("childclass", "main")
+            link7.append(child)
+        else:
+            sim.worldbody.append(child)
+    act = sim.scene.find("actuator")
+    assert act is not None
+    ET.SubElement(act, "position", name="slide", joint="fixture_slide", kp="20000", kv="300",
+                  ctrlrange="-0.02 0.02", ctrllimited="true")
+    return sim, CellState(sim, robot, g)
+
+
+class CellState:
+    """The slide's motion and the plug's contact wrench, stepped with the simulation."""
+
+    def __init__(self, sim: CellSim, robot: ContactRobot, g: CellGeometry) -> None:
+        self.sim, self.robot, self.g = sim, robot, g
+        self.lock = threading.Lock()
+        self.vibration: tuple[float, float] | None = None
+        self.onset: float | None = None
+        self.reset_pending = False
+        self.depth = 0.0
+        self.peak = 0.0
+
+    def start(self) -> None:
+        m = self.sim.model
+        self.plug_bodies = {mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "plug")}
+        self.tcp = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tcp")
+        self.mouth = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "jack_mouth")
+        self.slide = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "slide")
+        self.sim.register_pre_step_callback(lambda _s: self.pre())
+        self.sim.register_post_step_callback(lambda _s: self.post())
+
+    def pre(self) -> None:
+        m, d = self.sim.model, self.sim.data
+        with self.lock:
+            if self.reset_pending:
+                for a, q in zip(self.robot._qpos_addrs, self.robot.initial_q, strict=True):
+                    d.qpos[a] = q
+                d.qvel[:] = 0.0
+                self.vibration, self.onset, self.depth, self.peak = None, None, 0.0, 0.0
+                self.reset_pending = False
+                mujoco.mj_forward(m, d)
+            vib, onset = self.vibration, self.onset
+        off = 0.0
+        if vib is not None and onset is not None:
+            amp, f = vib
+            off = amp * math.sin(2 * math.pi * f * (d.time - onset))
+        d.ctrl[self.slide] = off
+
+    def post(self) -> None:
+        m, d = self.sim.model, self.sim.data
+        force, torque = np.zeros(3), np.zeros(3)
+        f6 = np.zeros(6)
+        tip = d.site_xpos[self.tcp]
+        for i in range(d.ncon):
+            c = d.contact[i]
+            b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
+            if (b1 in self.plug_bodies) == (b2 in self.plug_bodies):
+                continue
+            mujoco.mj_contactForce(m, d, i, f6)
+            fw = c.frame.reshape(3, 3).T @ f6[:3]  # on geom2 from geom1, world frame
+            fw = fw if b2 in self.plug_bodies else -fw
+            force += fw
+            torque += np.cross(c.pos - tip, fw)
+        self.robot.wrench = (*force.tolist(), *torque.tolist())
+        depth = float(d.site_xpos[self.mouth][2] - tip[2])
+        with self.lock:
+            self.depth = max(self.depth, depth)
+            self.peak = max(self.peak, float(np.linalg.norm(force)))
+            if self.vibration is not None and self.onset is None and depth >= 0.001:
+                self.onset = float(d.time)
+
+    def command(self, line: str) -> str:
+        words = line.split()
+        with self.lock:
+            if words[:1] == ["vibrate"]:
+                self.vibration = (float(words[1]) * 1e-3, float(words[2]))
+                self.onset = None
+            elif words[:1] == ["still"]:
+                self.vibration = None
+            elif words[:1] == ["reset"]:
+                self.reset_pending = True
+            elif words[:1] == ["status"]:
+                return json.dumps({"depth_m": self.depth, "peak_n": self.peak})
+        return "ok"
+
+
+def main() -> None:
+    host, x, y, yaw = sys.argv[1], *(float(v) for v in sys.argv[2:5])
+    sim, cell = build(x * 1e-3, y * 1e-3, math.radians(yaw))
+    with sim, franky_sim.SimulationServer(sim, hostname_candidates=[host]) as server:
+        cell.start()
+        server.run_async()
+        print("ready", flush=True)
+        for line in sys.stdin:
+            if line.strip() == "quit":
+                break
+            if line.strip():
+                print(cell.command(line), flush=True)
+        server.running = False
+
+
+if __name__ == "__main__":
+    main()
