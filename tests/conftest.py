@@ -38,6 +38,7 @@ LONGEST_FIRST = (
     "app/test_api_loop.py",  # ~30 s
     "app/test_sweeps_ray.py",  # ~24 s with Ray's start
     "test_cli_execution.py",  # ~20 s
+    "robot/test_deploy.py",  # ~30 s of franky-sim in real time (plus the learned model)
 )
 #: Folders and modules that run beside the soak (``make test``'s first stage): in-process
 #: work only (no server, browser or worker pool), about as long on one worker as the

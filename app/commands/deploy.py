@@ -42,8 +42,10 @@ def main(args: argparse.Namespace) -> int:
         print(f"dry run: at the approach pose {[round(v, 4) for v in out['approach_m']]} m")
     else:
         s, loop = out["summary"], out["summary"].get("loop", {})
-        print(f"outcome: {out['outcome']}  (run {out['run_id']}, peak |F| "
-              f"{s.get('peak_force_n', 0.0):.1f} N, loop {loop.get('rate_hz', 0.0):.0f} Hz)")
+        print(
+            f"outcome: {out['outcome']}  (run {out['run_id']}, peak |F| "
+            f"{s.get('peak_force_n', 0.0):.1f} N, loop {loop.get('rate_hz', 0.0):.0f} Hz)"
+        )
         for e in s.get("events", []):
             print(f"  t={e['t']:7.3f} s  {e['kind']:<14} {e['reason']}")
     return 0 if out["outcome"] in ("success", "dry_run") else 1

@@ -116,4 +116,3 @@ class FrankyArm:
     def tick(self) -> float | None:
         assert self.tracker is not None
         return self.tracker.tick()
-

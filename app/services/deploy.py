@@ -50,7 +50,9 @@ def parse_jack_pose(text: str) -> tuple[np.ndarray, float]:
     except ValueError:
         values = []
     if len(values) != 4 or not all(math.isfinite(v) for v in values):
-        raise InvalidParameter(f'--jack-pose must be four numbers "X,Y,Z,YAW" (mm, deg), got {text!r}')
+        raise InvalidParameter(
+            f'--jack-pose must be four numbers "X,Y,Z,YAW" (mm, deg), got {text!r}'
+        )
     x, y, z, yaw = values
     if max(abs(x), abs(y)) > _REACH * 1e3 or not 0.0 <= z <= _REACH * 1e3 or abs(yaw) > 180:
         raise InvalidParameter(
@@ -97,8 +99,12 @@ def _execute(robot: Any, arm: FrankyArm, skill: Skill, period: float) -> Executi
     _stop(tracker)
     if fired:
         result.record.events.append(
-            {"t": round(run.t, 4), "kind": "force_reaction", "reason": "franky's force reaction"
-             f" stopped the arm above {config.evaluation.force_limit:g} N"}
+            {
+                "t": round(run.t, 4),
+                "kind": "force_reaction",
+                "reason": "franky's force reaction"
+                f" stopped the arm above {config.evaluation.force_limit:g} N",
+            }
         )
         result.summary["stop_kind"] = result.summary.get("stop_kind") or "force_reaction"
     return result
@@ -164,19 +170,35 @@ def deploy(
         robot.move(franky.CartesianMotion(start, relative_dynamics_factor=APPROACH_DYNAMICS))
     except KeyboardInterrupt:
         robot.stop()
-        raise DeployInterrupted("stopped by Ctrl-C during the approach: the arm was stopped") from None
-    except franky.ControlException as exc:
+        raise DeployInterrupted(
+            "stopped by Ctrl-C during the approach: the arm was stopped"
+        ) from None
+    except (franky.ControlException, RuntimeError) as exc:  # RuntimeError: the planner's
         raise DeployInterrupted(f"the approach failed ({exc}); the arm was stopped") from None
-    pose = {"x_mm": origin[0] * 1e3, "y_mm": origin[1] * 1e3, "z_mm": origin[2] * 1e3,
-            "yaw_deg": math.degrees(yaw)}
+    pose = {
+        "x_mm": origin[0] * 1e3,
+        "y_mm": origin[1] * 1e3,
+        "z_mm": origin[2] * 1e3,
+        "yaw_deg": math.degrees(yaw),
+    }
     if dry_run:
         reached = arm.read().position
         return {"outcome": "dry_run", "approach_m": reached.tolist(), "jack_pose": pose}
     result = _execute(robot, arm, moved, period)
     run_id = None
     if store is not None:
-        params = {"host": host, "skill": str(skill_path), "jack_pose": pose, "task": skill.task,
-                  "period_ms": period * 1e3, "provenance": skill.provenance}
+        params = {
+            "host": host,
+            "skill": str(skill_path),
+            "jack_pose": pose,
+            "task": skill.task,
+            "period_ms": period * 1e3,
+            "provenance": skill.provenance,
+        }
         run_id = record_run(store, session, result, params)
-    return {"outcome": result.outcome, "summary": result.summary, "run_id": run_id,
-            "jack_pose": pose}
+    return {
+        "outcome": result.outcome,
+        "summary": result.summary,
+        "run_id": run_id,
+        "jack_pose": pose,
+    }

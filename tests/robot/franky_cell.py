@@ -6,11 +6,13 @@ centre in the robot's base frame). Built with franky-sim's scene API: the studio
 (:func:`sim.cell._spec_parts.add_fixture`, the plug of :mod:`sim.cell.scene`) are composed
 with ``MjSpec``, written as MJCF and appended to ``sim.worldbody`` (table, fixture) and to
 the FR3's link 7 at the flange (the plug, with the skill's tool offset: 0.1 m along the
-flange axis). franky-sim leaves ``O_F_ext_hat_K`` at zero; :class:`ContactRobot` reports
+flange axis). The arm's joint friction is left out (franky-sim models 0.2-1.1 N m of it; a
+Franka compensates its friction below the torque interface, which franky-sim does not).
+franky-sim leaves ``O_F_ext_hat_K`` at zero; :class:`ContactRobot` reports
 the contact force on the plug there, as a real Franka's estimate would. The fixture's
 slide follows commands read from stdin, one per line, each answered ``ok`` (or JSON):
 ``vibrate A_MM F_HZ`` (a vibration from the moment the plug is 1 mm into the jack),
-``still``, ``reset`` (the arm back at its initial joints), ``status`` (JSON: the deepest
+``still``, ``reset`` (the slide still, the figures cleared), ``status`` (JSON: the deepest
 insertion [m] and the peak contact |F| [N] since the reset), ``quit``.
 """
 
@@ -60,8 +62,9 @@ def _parts_xml(g: CellGeometry, yaw: float) -> ET.Element:
     """The table, fixture and plug composed with MjSpec, as an MJCF tree."""
     spec = mujoco.MjSpec()
     world = spec.worldbody
-    table = box(world, "table", (0.6, 0.6, 0.02), (0.3, 0, -0.02), (0.45, 0.36, 0.28, 1),
-                TABLE_BITS, g)
+    table = box(
+        world, "table", (0.6, 0.6, 0.02), (0.3, 0, -0.02), (0.45, 0.36, 0.28, 1), TABLE_BITS, g
+    )
     table.contype = TABLE_BITS
     add_fixture(world, g)
     fixture = spec.body("fixture")
@@ -69,8 +72,15 @@ def _parts_xml(g: CellGeometry, yaw: float) -> ET.Element:
     plug = world.add_body(name="plug", pos=[0, 0, 0.107 + _ADAPTER])
     tip = 0.008 + g.plug_length
     hx, hy, hz = g.plug_width / 2, g.plug_height / 2, g.plug_length / 2
-    body = box(plug, "plug_body", (hx, hy, hz), (0, 0, tip - hz), (0.85, 0.9, 0.95, 1),
-               PLUG_BITS | TABLE_BITS, g)
+    body = box(
+        plug,
+        "plug_body",
+        (hx, hy, hz),
+        (0, 0, tip - hz),
+        (0.85, 0.9, 0.95, 1),
+        PLUG_BITS | TABLE_BITS,
+        g,
+    )
     body.mass = g.plug_mass
     plug.add_site(name="tcp", pos=[0, 0, tip], size=[0.002, 0, 0])
     return ET.fromstring(spec.to_xml())
@@ -86,6 +96,9 @@ def build(x: float, y: float, yaw: float) -> tuple[CellSim, CellState]:
     option.set("cone", "elliptic")
     option.set("impratio", "5")
     robot = sim.add_robot()
+    for joint in sim.worldbody.iter("joint"):  # see the module: the robot's friction is its own
+        if (joint.get("name") or "").startswith("robot0_fr3_joint"):
+            joint.set("frictionloss", "0")
     parts = _parts_xml(g, yaw).find("worldbody")
     assert parts is not None
     link7 = next(b for b in sim.worldbody.iter("body") if b.get("name") == "robot0_fr3_link7")
@@ -96,10 +109,22 @@ def build(x: float, y: float, yaw: float) -> tuple[CellSim, CellState]:
             link7.append(child)
         else:
             sim.worldbody.append(child)
+    contact = sim.scene.find("contact")
+    assert contact is not None
+    for other in ("hand", "left_finger", "right_finger", "fr3_link7", "fr3_link6"):
+        ET.SubElement(contact, "exclude", body1="plug", body2=f"robot0_{other}")
     act = sim.scene.find("actuator")
     assert act is not None
-    ET.SubElement(act, "position", name="slide", joint="fixture_slide", kp="20000", kv="300",
-                  ctrlrange="-0.02 0.02", ctrllimited="true")
+    ET.SubElement(
+        act,
+        "position",
+        name="slide",
+        joint="fixture_slide",
+        kp="20000",
+        kv="300",
+        ctrlrange="-0.02 0.02",
+        ctrllimited="true",
+    )
     return sim, CellState(sim, robot, g)
 
 
@@ -125,15 +150,11 @@ class CellState:
         self.sim.register_post_step_callback(lambda _s: self.post())
 
     def pre(self) -> None:
-        m, d = self.sim.model, self.sim.data
+        d = self.sim.data
         with self.lock:
-            if self.reset_pending:
-                for a, q in zip(self.robot._qpos_addrs, self.robot.initial_q, strict=True):
-                    d.qpos[a] = q
-                d.qvel[:] = 0.0
+            if self.reset_pending:  # the arm stays where it is (the next approach lifts it)
                 self.vibration, self.onset, self.depth, self.peak = None, None, 0.0, 0.0
                 self.reset_pending = False
-                mujoco.mj_forward(m, d)
             vib, onset = self.vibration, self.onset
         off = 0.0
         if vib is not None and onset is not None:

@@ -1,0 +1,129 @@
+"""``deploy`` against franky-sim with the task's fixture (tests/robot/franky_cell.py): a skill
+exported from the sample session's model (six scripted demonstrations, seed 0, learned with
+the defaults) executes through franky's Cartesian impedance tracker.
+
+One franky-sim process for the module; each run resets the arm first. The jack stands at
+x = 500 mm, yaw 180 deg in the robot's base frame (the FR3's wrist then needs no turn).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from app.cli import main
+from app.services.deploy import deploy
+from app.skill_io import export_skill, save_skill
+from app.store import Store
+from sim import Cell, CellConfig
+
+HOST = "127.0.0.93"
+JACK = "500,0,100,180"  # mm, deg: the mouth's centre (the cell's jack at its default pose)
+ROOT = Path(__file__).resolve().parents[2]
+
+
+class Harness:
+    def __init__(self) -> None:
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "tests.robot.franky_cell", HOST, "500", "0", "180"],
+            cwd=ROOT,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        assert self.proc.stdout is not None and self.proc.stdout.readline().strip() == "ready"
+
+    def say(self, line: str) -> str:
+        assert self.proc.stdin is not None and self.proc.stdout is not None
+        self.proc.stdin.write(line + "\n")
+        self.proc.stdin.flush()
+        return self.proc.stdout.readline().strip()
+
+    def close(self) -> None:
+        self.say("quit") if self.proc.poll() is None else None
+        self.proc.wait(10)
+
+
+@pytest.fixture(scope="module")
+def robot():
+    h = Harness()
+    yield h
+    h.close()
+
+
+@pytest.fixture(scope="module")
+def skill_file(learned_model, tmp_path_factory):
+    skill = export_skill(learned_model, Cell(CellConfig()))
+    return str(save_skill(skill, tmp_path_factory.mktemp("skill") / "skill.npz"))
+
+
+def _deploy(robot, skill_file, tmp_path, *, vibrate=None, pose=JACK):
+    robot.say("reset")
+    time.sleep(0.05)
+    if vibrate is not None:
+        robot.say(f"vibrate {vibrate[0]} {vibrate[1]}")
+    with Store.open(tmp_path / "data") as store:
+        out = deploy(skill_file, HOST, pose, store=store)
+        info = store.runs.get(out["run_id"])
+    return out, info, robot.say("status")
+
+
+def test_full_depth_within_the_force_limit(robot, skill_file, tmp_path):
+    out, info, status = _deploy(robot, skill_file, tmp_path)
+    s = out["summary"]
+    assert out["outcome"] == "success", s["events"]
+    assert s["final_depth_m"] >= 0.014 and s["peak_force_n"] <= 25.0
+    assert info["params"]["source"] == "robot" and info["status"] == "succeeded"
+    loop = s["loop"]
+    print(
+        f"\nloop {loop['rate_hz']:.0f} Hz, p95 tracking {loop['tracking_p95_mm']:.2f} mm, "
+        f"peak {s['peak_force_n']:.1f} N, harness {status}"
+    )
+    assert loop["rate_hz"] >= 500.0
+
+
+def test_vibration_1mm_succeeds_2mm_stops(robot, skill_file, tmp_path):
+    out, _, _ = _deploy(robot, skill_file, tmp_path, vibrate=(1.0, 1.0))
+    assert out["outcome"] == "success", out["summary"]["events"]
+    assert out["summary"]["peak_force_n"] <= 25.0
+    out, info, _ = _deploy(robot, skill_file, tmp_path / "b", vibrate=(2.0, 1.0))
+    assert out["outcome"] == "stopped", out["summary"]["events"]
+    assert info["status"] == "stopped"
+
+
+def test_jack_4mm_off_ends_without_harm(robot, skill_file, tmp_path):
+    out, _, status = _deploy(robot, skill_file, tmp_path, pose="504,0,100,180")
+    s = out["summary"]
+    print(
+        f"\n4 mm off: {out['outcome']} ({s.get('stop_kind')}), peak {s['peak_force_n']:.1f} N, "
+        f"harness {status}"
+    )
+    assert out["outcome"] in ("stopped", "failed")
+    assert out["outcome"] == "stopped" or s["peak_force_n"] <= 25.0
+
+
+def test_no_robot_fails_fast_with_one_line(capsys, skill_file):
+    t0 = time.monotonic()
+    code = main(
+        ["deploy", "--skill", skill_file, "--robot", "127.0.0.94", "--jack-pose", JACK, "--dry-run"]
+    )
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and time.monotonic() - t0 < 5.0
+    assert len(err.splitlines()) == 1 and "no robot answers at 127.0.0.94" in err
+
+
+def test_a_bad_skill_file_is_refused_before_anything_moves(robot, tmp_path, capsys):
+    robot.say("reset")
+    time.sleep(0.05)
+    before = robot.say("status")
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, header=np.array('{"format": "lfd-studio-skill", "version": 1}'))
+    code = main(["deploy", "--skill", str(bad), "--robot", HOST, "--jack-pose", JACK])
+    err = capsys.readouterr().err
+    assert code == 2 and "lacks the arrays" in err
+    assert robot.say("status") == before  # nothing moved
