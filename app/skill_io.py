@@ -162,9 +162,8 @@ def _from_header(header: dict[str, Any], arrays: dict[str, np.ndarray]) -> Skill
     jack, tool = _need(header, "jack", dict), _need(header, "tool_offset", dict)
     adm = _need(header, "admittance", dict)
     try:
-        admittance = AdmittanceConfig(
-            **{k: tuple(v) if isinstance(v, list) else v for k, v in adm.items()}
-        )
+        fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in adm.items()}
+        admittance = AdmittanceConfig(**fields)
         rate = float(_need(header, "rate_hz", (int, float)))
         if not math.isfinite(rate) or rate <= 0:
             raise InvalidSkill(f"skill rate_hz must be positive, got {rate}")

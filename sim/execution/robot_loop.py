@@ -180,6 +180,7 @@ class RobotRun:
         """Follow the reference and dwell; stop safely when the evaluation says so."""
         n = self.rows.shape[0]
         reason = None
+        r = arm.read()
         try:
             for i in range(n):
                 r = self._cycle(arm, i, self.k_sched[i])

@@ -125,6 +125,7 @@ def build(x: float, y: float, yaw: float) -> tuple[CellSim, CellState]:
         ctrlrange="-0.02 0.02",
         ctrllimited="true",
     )
+    assert isinstance(robot, ContactRobot)
     return sim, CellState(sim, robot, g)
 
 
@@ -141,7 +142,9 @@ class CellState:
         self.peak = 0.0
 
     def start(self) -> None:
-        m = self.sim.model
+        m, d = self.sim.model, self.sim.data
+        assert m is not None and d is not None, "start the simulation first"
+        self.m, self.d = m, d
         self.plug_bodies = {mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "plug")}
         self.tcp = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tcp")
         self.mouth = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "jack_mouth")
@@ -150,7 +153,7 @@ class CellState:
         self.sim.register_post_step_callback(lambda _s: self.post())
 
     def pre(self) -> None:
-        d = self.sim.data
+        d = self.d
         with self.lock:
             if self.reset_pending:  # the arm stays where it is (the next approach lifts it)
                 self.vibration, self.onset, self.depth, self.peak = None, None, 0.0, 0.0
@@ -163,7 +166,7 @@ class CellState:
         d.ctrl[self.slide] = off
 
     def post(self) -> None:
-        m, d = self.sim.model, self.sim.data
+        m, d = self.m, self.d
         force, torque = np.zeros(3), np.zeros(3)
         f6 = np.zeros(6)
         tip = d.site_xpos[self.tcp]
