@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from app.robot.franky_arm import FrankyArm, RobotUnavailable, connect, pose_matrix
+from app.robot.franky_arm import FrankyArm, RobotUnavailable, connect, damping, pose_matrix
 from app.skill_io import load_skill, skill_config
 from app.store import Store
 from sim.errors import InvalidParameter
@@ -82,12 +82,13 @@ def _execute(robot: Any, arm: FrankyArm, skill: Skill, period: float) -> Executi
     k0 = skill.stiffness[0]
     tracker = franky.CartesianImpedanceTracker(
         robot,
-        gains=franky.CartesianImpedanceGains.diagonal(k0, 2.0 * np.sqrt(k0)),
+        gains=franky.CartesianImpedanceGains.diagonal(k0, damping(k0)),
         period=period,
     )
     fired: list[float] = []
     _force_reaction(tracker, config.evaluation.force_limit, fired)
     arm.tracker = tracker
+    arm.period_ms = max(1, round(period * 1e3))
     run = RobotRun(skill, config, period)
     try:
         result = run.run(arm)

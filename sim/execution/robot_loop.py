@@ -18,6 +18,7 @@ The robot is an :class:`Arm` (``app.robot`` wraps franky); nothing here touches 
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -60,22 +61,34 @@ class Arm(Protocol):
 
     def read(self) -> ArmReading: ...
 
-    def command(self, position: np.ndarray, rotation: np.ndarray, stiffness: np.ndarray) -> None:
-        """Target TCP pose (3,) [m], (3, 3), and stiffness (6,) [N/m, N m/rad]."""
+    def command(
+        self,
+        position: np.ndarray,
+        rotation: np.ndarray,
+        stiffness: np.ndarray,
+        velocity: np.ndarray | None = None,
+        acceleration: np.ndarray | None = None,
+    ) -> None:
+        """Target TCP pose (3,) [m], (3, 3), stiffness (6,) [N/m, N m/rad] and the target's
+        linear velocity (3,) [m/s] and acceleration (3,) [m/s^2] (None: at rest)."""
         ...
 
     def tick(self) -> float | None:
-        """Wait for the next cycle; the seconds since the last, or None: control is lost."""
+        """Wait for the next cycle (a period of the robot's own clock); the robot's seconds
+        since the last, or None: control is lost."""
         ...
 
 
 @dataclass(frozen=True, kw_only=True)
 class LoopStats:
-    """How the loop ran: ``rate_hz`` (cycles per second achieved), ``period_p95_ms``,
+    """How the loop ran: ``rate_hz`` (cycles per second of the robot's clock),
+    ``wall_rate_hz`` (per second of the host's clock; below ``rate_hz`` where the robot, a
+    simulation, runs slower than real time), ``period_p95_ms`` (robot's clock),
     ``tracking_p95_mm`` (p95 distance of the TCP from the target commanded the cycle
     before, in free space: |F| < 1 N before the part engaged), ``cycles``."""
 
     rate_hz: float
+    wall_rate_hz: float
     period_p95_ms: float
     tracking_p95_mm: float | None
     cycles: int
@@ -83,6 +96,7 @@ class LoopStats:
     def as_dict(self) -> dict[str, float | int | None]:
         return {
             "rate_hz": self.rate_hz,
+            "wall_rate_hz": self.wall_rate_hz,
             "period_p95_ms": self.period_p95_ms,
             "tracking_p95_mm": self.tracking_p95_mm,
             "cycles": self.cycles,
@@ -91,6 +105,15 @@ class LoopStats:
 
 class _Lost(Exception):
     pass
+
+
+def _derivatives(rows: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """(n, 3) positions [m] at ``dt`` [s] -> their velocity [m/s] and acceleration [m/s^2]
+    (central differences): the impedance's feedforward of a moving target."""
+    if rows.shape[0] < 3:
+        return np.zeros_like(rows), np.zeros_like(rows)
+    vel = np.gradient(rows, dt, axis=0)
+    return vel, np.gradient(vel, dt, axis=0)
 
 
 class RobotRun:
@@ -104,6 +127,7 @@ class RobotRun:
         idx = np.minimum(np.round(ref.t * skill.rate).astype(np.int64), skill.t.shape[0] - 1)
         pad = np.concatenate([idx, np.full(n_dwell, idx[-1])])
         self.rows = np.concatenate([ref.position, np.repeat(ref.position[-1:], n_dwell, 0)])
+        self.vel, self.acc = _derivatives(self.rows, dt)
         self.fexp = np.concatenate([ref.force, np.repeat(ref.force[-1:], n_dwell, 0)])
         sig = ref.force_sigma
         self.sigma = np.concatenate([sig, np.repeat(sig[-1:], n_dwell, 0)])
@@ -123,6 +147,7 @@ class RobotRun:
         self.outcome: Outcome = "failed"
         self._peak_engaged = 0.0
         self._periods: list[float] = []
+        self._wall: list[float] = []
         self._track: list[float] = []
         self._last_target: np.ndarray | None = None
         self.t = 0.0
@@ -164,7 +189,7 @@ class RobotRun:
                 self._track.append(float(np.linalg.norm(r.position - self._last_target)))
         self.adm.step(r.force, r.position, self.rows[i], self.fexp[i], self.cmd, self.ff)
         target = self.cmd + self.ff / k[:3]
-        arm.command(target, self.rot[i], k)
+        arm.command(target, self.rot[i], k, self.vel[i], self.acc[i])
         self._last_target = target
         self.evaluator.step(r.force, r.position, self.rows[i], self.t)
         return r
@@ -174,6 +199,7 @@ class RobotRun:
         if step is None:
             raise _Lost
         self._periods.append(step)
+        self._wall.append(time.perf_counter())
         self.t += self.dt
 
     def run(self, arm: Arm) -> ExecutionResult:
@@ -260,8 +286,11 @@ class RobotRun:
 
     def stats(self) -> LoopStats:
         p = np.asarray(self._periods[1:] or [self.dt])
+        w = self._wall
+        wall = (len(w) - 1) / (w[-1] - w[0]) if len(w) > 1 and w[-1] > w[0] else 1.0 / self.dt
         return LoopStats(
             rate_hz=float(1.0 / p.mean()),
+            wall_rate_hz=float(wall),
             period_p95_ms=float(np.percentile(p, 95) * 1e3),
             tracking_p95_mm=float(np.percentile(self._track, 95) * 1e3) if self._track else None,
             cycles=len(self._periods),

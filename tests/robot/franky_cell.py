@@ -12,8 +12,16 @@ franky-sim leaves ``O_F_ext_hat_K`` at zero; :class:`ContactRobot` reports
 the contact force on the plug there, as a real Franka's estimate would. The fixture's
 slide follows commands read from stdin, one per line, each answered ``ok`` (or JSON):
 ``vibrate A_MM F_HZ`` (a vibration from the moment the plug is 1 mm into the jack),
-``still``, ``reset`` (the slide still, the figures cleared), ``status`` (JSON: the deepest
-insertion [m] and the peak contact |F| [N] since the reset), ``quit``.
+``still``, ``reset`` (the slide eased home, then the figures cleared; answered once done),
+``status`` (JSON: the deepest insertion [m], the peak contact |F| [N], the peak reported
+|F| [N], the tip [m]), ``quit``. After a reset, the vibration's onset and the figures wait
+for the plug to have left the jack (a run that ended inside it leaves it there; the next
+approach pulls it out).
+
+The reported wrench is the contact wrench low-passed at :data:`CUTOFF_HZ`: what the studio's
+loop is tuned to (its wrist sensor's filter) and what a Franka's estimate is, a filtered one.
+Unfiltered, the solver's per-step contact force at the chamfer (a 4 ms, 2 kHz-wide pulse)
+reads several times the force the arm exerts.
 """
 
 from __future__ import annotations
@@ -34,6 +42,13 @@ from sim.cell._spec_parts import PLUG_BITS, TABLE_BITS, add_fixture, box
 from sim.cell.geometry import CellGeometry
 from sim.cell.task import load_task
 
+#: First-order low-pass of the reported wrench [Hz]: the studio's wrist sensor's (CellConfig's
+#: ``ft_cutoff_hz``), which its force-state evaluation and stop are tuned to; a Franka's
+#: ``O_F_ext_hat_K`` is a filtered estimate from the joint torques too.
+CUTOFF_HZ = 50.0
+#: Seconds of simulated time in which ``reset`` eases the slide home (a step would strike
+#: a plug resting at the mouth: the slide's actuator is stiff).
+RESET_TIME = 0.3
 #: The flange-to-plug-top distance of the studio's cell (sim.cell.scene._add_plug).
 _ADAPTER = 0.070
 
@@ -138,8 +153,13 @@ class CellState:
         self.vibration: tuple[float, float] | None = None
         self.onset: float | None = None
         self.reset_pending = False
+        self.home_from, self.home_t0 = 0.0, None
+        self.homed = threading.Event()
+        self.tip = np.zeros(3)
+        self.clear = False  # the plug was out of the jack since the reset
         self.depth = 0.0
         self.peak = 0.0
+        self.peak_reported = 0.0
 
     def start(self) -> None:
         m, d = self.sim.model, self.sim.data
@@ -149,16 +169,29 @@ class CellState:
         self.tcp = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tcp")
         self.mouth = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "jack_mouth")
         self.slide = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "slide")
+        tau = 1.0 / (2.0 * math.pi * CUTOFF_HZ)
+        self.alpha = m.opt.timestep / (m.opt.timestep + tau)
+        self.wrench = np.zeros(6)
         self.sim.register_pre_step_callback(lambda _s: self.pre())
         self.sim.register_post_step_callback(lambda _s: self.post())
 
     def pre(self) -> None:
         d = self.d
         with self.lock:
-            if self.reset_pending:  # the arm stays where it is (the next approach lifts it)
-                self.vibration, self.onset, self.depth, self.peak = None, None, 0.0, 0.0
+            if self.reset_pending:  # the slide eases home; the arm stays where it is
+                self.vibration, self.onset = None, None
+                self.home_from, self.home_t0 = float(d.ctrl[self.slide]), float(d.time)
                 self.reset_pending = False
             vib, onset = self.vibration, self.onset
+        if self.home_t0 is not None:
+            s = min(1.0, (d.time - self.home_t0) / RESET_TIME)
+            d.ctrl[self.slide] = self.home_from * 0.5 * (1.0 + math.cos(math.pi * s))
+            if s >= 1.0:
+                with self.lock:
+                    self.home_t0, self.clear = None, False
+                    self.depth, self.peak, self.peak_reported = 0.0, 0.0, 0.0
+                self.homed.set()
+            return
         off = 0.0
         if vib is not None and onset is not None:
             amp, f = vib
@@ -180,11 +213,17 @@ class CellState:
             fw = fw if b2 in self.plug_bodies else -fw
             force += fw
             torque += np.cross(c.pos - tip, fw)
-        self.robot.wrench = (*force.tolist(), *torque.tolist())
+        self.wrench += self.alpha * (np.concatenate([force, torque]) - self.wrench)
+        self.robot.wrench = tuple(self.wrench.tolist())
         depth = float(d.site_xpos[self.mouth][2] - tip[2])
+        self.tip = tip.copy()
         with self.lock:
+            self.clear = self.clear or depth < 0.0
+            if not self.clear:  # still in the jack from the run before
+                return
             self.depth = max(self.depth, depth)
             self.peak = max(self.peak, float(np.linalg.norm(force)))
+            self.peak_reported = max(self.peak_reported, float(np.linalg.norm(self.wrench[:3])))
             if self.vibration is not None and self.onset is None and depth >= 0.001:
                 self.onset = float(d.time)
 
@@ -198,8 +237,18 @@ class CellState:
                 self.vibration = None
             elif words[:1] == ["reset"]:
                 self.reset_pending = True
+                self.homed.clear()
             elif words[:1] == ["status"]:
-                return json.dumps({"depth_m": self.depth, "peak_n": self.peak})
+                return json.dumps(
+                    {
+                        "depth_m": self.depth,
+                        "peak_n": self.peak,
+                        "peak_reported_n": self.peak_reported,
+                        "tip_m": self.tip.tolist(),
+                    }
+                )
+        if words[:1] == ["reset"] and not self.homed.wait(10.0 * RESET_TIME + 5.0):
+            return "timeout"
         return "ok"
 
 

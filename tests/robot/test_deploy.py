@@ -8,6 +8,7 @@ x = 500 mm, yaw 180 deg in the robot's base frame (the FR3's wrist then needs no
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import time
@@ -63,8 +64,7 @@ def skill_file(learned_model, tmp_path_factory):
 
 
 def _deploy(robot, skill_file, tmp_path, *, vibrate=None, pose=JACK):
-    robot.say("reset")
-    time.sleep(0.05)
+    assert robot.say("reset") == "ok"
     if vibrate is not None:
         robot.say(f"vibrate {vibrate[0]} {vibrate[1]}")
     with Store.open(tmp_path / "data") as store:
@@ -118,12 +118,12 @@ def test_no_robot_fails_fast_with_one_line(capsys, skill_file):
 
 
 def test_a_bad_skill_file_is_refused_before_anything_moves(robot, tmp_path, capsys):
-    robot.say("reset")
-    time.sleep(0.05)
-    before = robot.say("status")
+    assert robot.say("reset") == "ok"
+    before = json.loads(robot.say("status"))["tip_m"]
     bad = tmp_path / "bad.npz"
     np.savez(bad, header=np.array('{"format": "lfd-studio-skill", "version": 1}'))
     code = main(["deploy", "--skill", str(bad), "--robot", HOST, "--jack-pose", JACK])
     err = capsys.readouterr().err
     assert code == 2 and "lacks the arrays" in err
-    assert robot.say("status") == before  # nothing moved
+    after = json.loads(robot.say("status"))["tip_m"]
+    assert np.linalg.norm(np.subtract(after, before)) < 2e-4  # nothing moved
