@@ -14,6 +14,7 @@ from app.api.deps import StudioDep
 from app.schemas import LearnIn, ModelOut
 from app.services import models
 from app.services.models import model_out
+from sim.cell.fixture import FixturePose
 
 router = APIRouter(prefix="/api/models", tags=["models"])
 
@@ -73,4 +74,35 @@ def export_model(model_id: int, st: StudioDep) -> Response:
         models.model_file(st, model_id),
         media_type="application/octet-stream",
         headers={"Content-Disposition": f'attachment; filename="model_{model_id:04d}.npz"'},
+    )
+
+
+#: One number of a pose query (signed decimal, spaces around it allowed).
+_NUM = r"\s*[-+]?(?:\d+(?:\.\d*)?|\.\d+)\s*"
+PoseQuery = Annotated[
+    str | None,
+    Query(
+        pattern=rf"^{_NUM},{_NUM},{_NUM}$",
+        description='the jack pose "x_mm,y_mm,yaw_deg" (offsets from the default pose)',
+        examples=["10,-5,8"],
+    ),
+]
+
+
+@router.get(
+    "/{model_id}/skill",
+    summary="The model as a skill file at a jack pose (.npz, `lfd-studio deploy --skill`)",
+    responses={200: {"content": {"application/octet-stream": {}}}},
+)
+def export_skill(model_id: int, st: StudioDep, fixture_pose: PoseQuery = None) -> Response:
+    """The skill file (``docs/skills.md``) of a ready model with the jack at
+    ``fixture_pose`` (default: the default pose). 422 for a pose that is not three numbers
+    or lies outside the fixture's range; 404 for an unknown model; 409 for one not ready."""
+    pose = None
+    if fixture_pose is not None:
+        pose = FixturePose.from_mm_deg(*(float(v) for v in fixture_pose.split(",")))
+    return Response(
+        models.skill_file(st, model_id, pose),
+        media_type="application/octet-stream",
+        headers={"Content-Disposition": f'attachment; filename="skill_{model_id:04d}.npz"'},
     )

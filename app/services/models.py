@@ -243,6 +243,19 @@ def model_file(st: Core, model_id: int) -> bytes:
     return model_to_bytes(LearnedModel.from_arrays(arrays, info["metadata"]))
 
 
+def skill_file(st: Core, model_id: int, pose: FixturePose | None = None) -> bytes:
+    """Model ``model_id`` as a skill file (``.npz``, ``docs/skills.md``) with the jack at
+    ``pose`` (None: the default pose) on its session's task: what ``lfd-studio skill
+    export`` writes (a task-parameterised model moved there first)."""
+    from app.services.tasks import session_task
+    from app.skill_io import export_skill, skill_to_bytes
+
+    info, model = load_model(st, model_id)
+    cell = posed(pose, session_task(st, info["session_id"]))
+    skill = export_skill(model, cell, provenance={"model_id": model_id})
+    return skill_to_bytes(skill)
+
+
 def force_field(st: Core, model_id: int) -> dict[str, Any]:
     """The force field of model ``model_id`` on a grid slice and its dry-run verdict, in
     this worker's own cell with the jack where the live one stands:

@@ -109,6 +109,32 @@ async function showModel(id) {
   });
 }
 
+/** Download the model as a skill file for a robot, with the jack where the live one stands. */
+async function downloadSkill(m, button) {
+  await guarded(button, $("#models-error"), async () => {
+    const fx = await api("/api/fixture");
+    const pose = `${fx.x_mm},${fx.y_mm},${fx.yaw_deg}`;
+    const res = await fetch(`/api/models/${m.id}/skill${qs({ fixture_pose: pose })}`);
+    if (!res.ok) {
+      const err = await res.json().catch(() => ({}));
+      throw new ApiError(res.status, err.error || `http_${res.status}`, err.detail || res.statusText);
+    }
+    const name = (res.headers.get("content-disposition") || "").match(/filename="([^"]+)"/);
+    const link = document.createElement("a");
+    link.href = URL.createObjectURL(await res.blob());
+    link.download = name ? name[1] : `skill_${m.id}.npz`;
+    document.body.append(link);
+    link.click();
+    link.remove();
+    setTimeout(() => URL.revokeObjectURL(link.href), 10000);
+  });
+}
+
+function skillButton(m) {
+  const title = "the skill file for `lfd-studio deploy`, with the jack where the live one stands";
+  return h("button", { type: "button", id: "skill-download-btn", title, onclick: (e) => downloadSkill(m, e.currentTarget) }, "Download skill");
+}
+
 function detail(m) {
   const q = m.quality;
   const s = m.summary || {};
@@ -124,6 +150,7 @@ function detail(m) {
       q ? `, time base of ${demoName(m.demo_ids[q.reference])}` : "",
     ),
   );
+  if (m.status === "ready") head.append(skillButton(m));
   if (m.status !== "ready" || !q) {
     return [head, h("p", { class: m.status === "failed" ? "error-inline" : "muted" }, m.error || `status: ${m.status}`)];
   }

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from app.skill_io import skill_from_bytes
 from app.viewer.camera import preset
 from tests.e2e.conftest import Studio, open_studio_page, shot
 from tests.e2e.test_viewer import _open as _open_viewer
@@ -129,6 +130,7 @@ def _page_part(studio: Studio, new_page: Callable[..., Any], artifacts: Path) ->
     _apply(page, MOVED)
     _top_bar(page, "jack: x +20.0 mm, y −15.0 mm, yaw +10.0°")
     assert _badge(page, "#run-pose", inside=True) == "live pose inside the taught range"
+    _skill_download(page, model["id"], artifacts)
     page.check("input[name='dist'][value='none']")
     assert page.is_checked("#run-admittance") and page.is_checked("#run-realtime")
     page.click("#run-btn")
@@ -148,6 +150,18 @@ def _page_part(studio: Studio, new_page: Callable[..., Any], artifacts: Path) ->
     page.locator("#runs-panel").scroll_into_view_if_needed()
     shot(page, artifacts, "pose_run_success")
     assert errors == []
+
+
+def _skill_download(page: Any, model_id: int, folder: Path) -> None:
+    """The shown model's "Download skill": its skill file with the jack at the live pose."""
+    with page.expect_download() as info:
+        page.click("#skill-download-btn")
+    download = info.value
+    assert download.failure() is None and download.suggested_filename == f"skill_{model_id:04d}.npz"
+    path = folder / download.suggested_filename
+    download.save_as(str(path))
+    skill = skill_from_bytes(path.read_bytes())
+    assert skill.provenance["fixture_pose"] == MOVED and skill.provenance["model_id"] == model_id
 
 
 def _viewer_part(studio: Studio, new_page: Callable[..., Any], artifacts: Path) -> None:
