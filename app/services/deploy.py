@@ -75,7 +75,10 @@ def _force_reaction(tracker: Any, limit: float, fired: list[float]) -> None:
     tracker.motion.add_reaction(reaction)
 
 
-def _execute(robot: Any, arm: FrankyArm, skill: Skill, period: float) -> ExecutionResult:
+def _execute(
+    robot: Any, arm: FrankyArm, skill: Skill, period: float
+) -> tuple[ExecutionResult, str | None]:
+    """The run and, where it was cut short (Ctrl-C, the connection lost), why."""
     import franky
 
     config = ExecutionConfig(evaluation=skill_config(skill), admittance=skill.admittance)
@@ -90,14 +93,18 @@ def _execute(robot: Any, arm: FrankyArm, skill: Skill, period: float) -> Executi
     arm.tracker = tracker
     arm.period_ms = max(1, round(period * 1e3))
     run = RobotRun(skill, config, period)
+    cut: str | None = None
     try:
         result = run.run(arm)
     except KeyboardInterrupt:
         _stop(tracker)
-        raise DeployInterrupted("stopped by Ctrl-C: the arm was stopped") from None
-    except franky.ControlException as exc:
-        raise DeployInterrupted(f"the robot left control ({exc}); the arm was stopped") from None
-    _stop(tracker)
+        cut = "stopped by Ctrl-C: the arm was stopped"
+        return run.abort("interrupted", cut), cut
+    except franky.Exception as exc:  # ControlException, NetworkException
+        _stop(tracker)
+        cut = f"the robot left control ({exc}); the arm was stopped"
+        return run.abort("lost", cut), cut
+    why = _stop(tracker)
     if fired:
         result.record.events.append(
             {
@@ -108,16 +115,24 @@ def _execute(robot: Any, arm: FrankyArm, skill: Skill, period: float) -> Executi
             }
         )
         result.summary["stop_kind"] = result.summary.get("stop_kind") or "force_reaction"
-    return result
+    elif any(e["kind"] == "lost" for e in result.record.events):
+        cut = (
+            f"the connection to the robot was lost mid-run ({why or 'control ended'}); "
+            "the arm stops itself when its controller's commands cease"
+        )
+    return result, cut
 
 
-def _stop(tracker: Any) -> None:
+def _stop(tracker: Any) -> str | None:
+    """franky's stop (a torque ramp to a damping-only hold); what franky raised, if it did
+    (the connection already gone)."""
     import franky
 
     try:
         tracker.stop()
-    except franky.ControlException:
-        pass
+    except franky.Exception as exc:
+        return str(exc)
+    return None
 
 
 def record_run(store: Store, session: str, result: ExecutionResult, params: dict[str, Any]) -> int:
@@ -185,7 +200,7 @@ def deploy(
     if dry_run:
         reached = arm.read().position
         return {"outcome": "dry_run", "approach_m": reached.tolist(), "jack_pose": pose}
-    result = _execute(robot, arm, moved, period)
+    result, cut = _execute(robot, arm, moved, period)
     run_id = None
     if store is not None:
         params = {
@@ -197,6 +212,9 @@ def deploy(
             "provenance": skill.provenance,
         }
         run_id = record_run(store, session, result, params)
+    if cut is not None:
+        stored = "" if run_id is None else f" (run {run_id} stored as stopped)"
+        raise DeployInterrupted(cut + stored)
     return {
         "outcome": result.outcome,
         "summary": result.summary,

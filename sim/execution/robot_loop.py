@@ -284,6 +284,13 @@ class RobotRun:
                 break
         self.rec.event(self.t, "backed_off", f"retreated {lift * 1e3:.1f} mm")
 
+    def abort(self, kind: str, reason: str) -> ExecutionResult:
+        """The result of a run that ended outside the loop (Ctrl-C, the connection lost):
+        stopped, with the event ``kind`` and its reason."""
+        self.outcome = "stopped"
+        self.rec.event(self.t, kind, reason)
+        return self._result()
+
     def stats(self) -> LoopStats:
         p = np.asarray(self._periods[1:] or [self.dt])
         w = self._wall

@@ -9,8 +9,10 @@ x = 500 mm, yaw 180 deg in the robot's base frame (the FR3's wrist then needs no
 from __future__ import annotations
 
 import json
+import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -18,7 +20,7 @@ import numpy as np
 import pytest
 
 from app.cli import main
-from app.services.deploy import deploy
+from app.services.deploy import DeployInterrupted, deploy
 from app.skill_io import export_skill, save_skill
 from app.store import Store
 from sim import Cell, CellConfig
@@ -127,3 +129,63 @@ def test_a_bad_skill_file_is_refused_before_anything_moves(robot, tmp_path, caps
     assert code == 2 and "lacks the arrays" in err
     after = json.loads(robot.say("status"))["tip_m"]
     assert np.linalg.norm(np.subtract(after, before)) < 2e-4  # nothing moved
+
+
+def _wait_descending(robot, timeout=60.0) -> None:
+    """Until the tip, up at the approach pose (z 160 mm) first, is below 155 mm: the run's
+    descent has begun."""
+    t0 = time.monotonic()
+    for done in (lambda z: z > 0.158, lambda z: z < 0.155):
+        while not done(json.loads(robot.say("status"))["tip_m"][2]):
+            assert time.monotonic() - t0 < timeout, "the run did not start"
+            time.sleep(0.05)
+
+
+def test_ctrl_c_stops_the_arm_and_stores_the_run_as_stopped(robot, skill_file, tmp_path):
+    assert robot.say("reset") == "ok"
+    data = tmp_path / "data"
+    cmd = [sys.executable, "-m", "app.cli", "deploy", "--skill", skill_file, "--robot", HOST]
+    proc = subprocess.Popen(
+        [*cmd, "--jack-pose", JACK, "--data", str(data)],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    _wait_descending(robot)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=20)
+    assert proc.returncode == 2, err
+    assert len(err.strip().splitlines()) == 1 and "stopped by Ctrl-C" in err, err
+    assert "stored as stopped" in err
+    a = np.array(json.loads(robot.say("status"))["tip_m"])
+    time.sleep(0.5)
+    b = np.array(json.loads(robot.say("status"))["tip_m"])
+    assert np.linalg.norm(b - a) < 1e-3  # the arm stands
+    with Store.open(data) as store:
+        (info,) = store.runs.list()
+        assert info["status"] == "stopped" and info["params"]["source"] == "robot"
+        assert "interrupted" in [e["kind"] for e in store.runs.events(info["id"])]
+
+
+def test_a_lost_connection_stops_and_says_so(robot, skill_file, tmp_path):
+    """Last in the module: it kills the robot."""
+    assert robot.say("reset") == "ok"
+
+    def kill() -> None:
+        _wait_descending(robot)
+        robot.proc.kill()
+
+    killer = threading.Thread(target=kill)
+    killer.start()
+    with Store.open(tmp_path / "data") as store:
+        t0 = time.monotonic()
+        with pytest.raises(DeployInterrupted, match="lost|left control") as exc:
+            deploy(skill_file, HOST, JACK, store=store)
+        killer.join()
+        assert time.monotonic() - t0 < 60.0
+        (info,) = store.runs.list()
+        assert info["status"] == "stopped", exc.value
+        kinds = [e["kind"] for e in store.runs.events(info["id"])]
+        assert "lost" in kinds, kinds
+    print(f"\nlost connection: {exc.value}")
