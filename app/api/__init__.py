@@ -63,6 +63,7 @@ _READ_ERRORS = (404, 422, 503)
 _READ_CONFLICTS = (
     "/api/demos/{demo_id}/data",
     "/api/models/{model_id}/data",
+    "/api/models/{model_id}/skill",
     "/api/sessions/{session_id}/export",
 )
 _JOB_PATHS = (

@@ -6,6 +6,7 @@ routes parse and shape.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Query, Response, status
@@ -15,6 +16,7 @@ from app.schemas import LearnIn, ModelOut
 from app.services import models
 from app.services.models import model_out
 from sim.cell.fixture import FixturePose
+from sim.errors import InvalidParameter
 
 router = APIRouter(prefix="/api/models", tags=["models"])
 
@@ -77,16 +79,27 @@ def export_model(model_id: int, st: StudioDep) -> Response:
     )
 
 
-#: One number of a pose query (signed decimal, spaces around it allowed).
-_NUM = r"\s*[-+]?(?:\d+(?:\.\d*)?|\.\d+)\s*"
 PoseQuery = Annotated[
     str | None,
     Query(
-        pattern=rf"^{_NUM},{_NUM},{_NUM}$",
+        max_length=100,
         description='the jack pose "x_mm,y_mm,yaw_deg" (offsets from the default pose)',
         examples=["10,-5,8"],
     ),
 ]
+
+
+def _pose(text: str) -> FixturePose:
+    """``"x_mm,y_mm,yaw_deg"`` as a jack pose; InvalidParameter (422) naming the query."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise InvalidParameter(
+            f'fixture_pose must be three numbers "x_mm,y_mm,yaw_deg", got {text!r}'
+        )
+    return FixturePose.from_mm_deg(*values)
 
 
 @router.get(
@@ -98,9 +111,7 @@ def export_skill(model_id: int, st: StudioDep, fixture_pose: PoseQuery = None) -
     """The skill file (``docs/skills.md``) of a ready model with the jack at
     ``fixture_pose`` (default: the default pose). 422 for a pose that is not three numbers
     or lies outside the fixture's range; 404 for an unknown model; 409 for one not ready."""
-    pose = None
-    if fixture_pose is not None:
-        pose = FixturePose.from_mm_deg(*(float(v) for v in fixture_pose.split(",")))
+    pose = None if fixture_pose is None else _pose(fixture_pose)
     return Response(
         models.skill_file(st, model_id, pose),
         media_type="application/octet-stream",

@@ -39,8 +39,9 @@ def test_the_skill_download_is_the_export_at_that_pose(inproc, model_id):
 @pytest.mark.parametrize(
     ("query", "status", "says"),
     [
-        ({"fixture_pose": "10,-5"}, 422, "fixture_pose"),
-        ({"fixture_pose": "1.2.3,0,0"}, 422, "fixture_pose"),
+        ({"fixture_pose": "10,-5"}, 422, 'three numbers \\"x_mm,y_mm,yaw_deg\\"'),
+        ({"fixture_pose": "1.2.3,0,0"}, 422, "got '1.2.3,0,0'"),
+        ({"fixture_pose": "nan,0,0"}, 422, "three numbers"),
         ({"fixture_pose": "500,0,0"}, 422, "out of range"),
     ],
 )
@@ -50,6 +51,8 @@ def test_a_bad_pose_is_a_clear_422(inproc, model_id, query, status, says):
     assert r.status_code == status and says in r.text, r.text
 
 
-def test_an_unknown_model_is_404(inproc):
+def test_an_unknown_model_is_404_and_the_schema_says_what_may_fail(inproc):
     client, _ = inproc
     assert client.get("/api/models/987654/skill").status_code == 404
+    responses = client.get("/openapi.json").json()["paths"]["/api/models/{model_id}/skill"]
+    assert {"404", "409", "422"} <= set(responses["get"]["responses"])
