@@ -5,9 +5,10 @@ Order, so that nothing moves before everything was checked: read and check the s
 (:meth:`Skill.moved`), connect (:func:`app.robot.franky_arm.connect`, a few seconds at
 most when no robot answers). Then the approach with franky's own motion (a
 ``CartesianMotion`` to the reference's first pose, slowed to ``APPROACH_DYNAMICS``);
-``dry_run`` ends there. Otherwise franky's ``CartesianImpedanceTracker`` takes control,
-with a force reaction at the skill's force limit (``|F| > limit``: franky's
-``TorqueStopMotion`` in the real-time loop, a hardware-side second stop), and the
+``dry_run`` ends there. Otherwise franky's ``CartesianImpedanceTracker`` takes control
+(holding the first pose for :data:`SETTLE_TIME`), with a force reaction at the skill's
+force limit (``|F| > limit``: franky's ``TorqueStopMotion`` in the real-time loop, a
+hardware-side second stop), and the
 studio's loop (:class:`sim.execution.robot_loop.RobotRun`) runs over it. Ctrl-C or a
 lost connection stops the arm (franky's stop) and says so. The run goes into the store
 as a run whose ``params.source`` is ``"robot"``.
@@ -30,10 +31,19 @@ from sim.execution.config import ExecutionConfig, ExecutionResult
 from sim.execution.robot_loop import RobotRun
 from sim.execution.skill import Skill
 
-__all__ = ["APPROACH_DYNAMICS", "DeployInterrupted", "JackPose", "deploy", "record_run"]
+__all__ = [
+    "APPROACH_DYNAMICS",
+    "SETTLE_TIME",
+    "DeployInterrupted",
+    "JackPose",
+    "deploy",
+    "record_run",
+]
 
 #: franky's relative dynamics factor for the approach (a tenth of the arm's limits).
 APPROACH_DYNAMICS = 0.1
+#: Seconds the tracker holds the first pose before the skill starts (:func:`_settle`).
+SETTLE_TIME = 0.5
 #: Where a jack may stand in the robot's base frame: |x|, |y| and z [m].
 _REACH = 0.9
 
@@ -95,6 +105,7 @@ def _execute(
     run = RobotRun(skill, config, period)
     cut: str | None = None
     try:
+        _settle(arm, skill, period)
         result = run.run(arm)
     except KeyboardInterrupt:
         _stop(tracker)
@@ -121,6 +132,17 @@ def _execute(
             "the arm stops itself when its controller's commands cease"
         )
     return result, cut
+
+
+def _settle(arm: FrankyArm, skill: Skill, period: float) -> None:
+    """Hold the reference's first pose for :data:`SETTLE_TIME` once the tracker has taken
+    over from the approach (franky eases its gains in over 0.1 s; the arm dips up to 3 mm
+    meanwhile), so that the skill starts from rest on its target."""
+    position, rotation, k = skill.position[0], skill.rotations()[0], skill.stiffness[0]
+    for _ in range(round(SETTLE_TIME / period)):
+        arm.command(position, rotation, k)
+        if arm.tick() is None:
+            return
 
 
 def _stop(tracker: Any) -> str | None:

@@ -49,6 +49,8 @@ CUTOFF_HZ = 50.0
 #: Seconds of simulated time in which ``reset`` eases the slide home (a step would strike
 #: a plug resting at the mouth: the slide's actuator is stiff).
 RESET_TIME = 0.3
+#: link 7's origin to the flange along its axis [m] (the FR3's).
+_FLANGE = 0.107
 #: The flange-to-plug-top distance of the studio's cell (sim.cell.scene._add_plug).
 _ADAPTER = 0.070
 
@@ -144,6 +146,21 @@ def build(x: float, y: float, yaw: float) -> tuple[CellSim, CellState]:
     return sim, CellState(sim, robot, g)
 
 
+def _load(m: mujoco.MjModel, d: mujoco.MjData) -> tuple[float, tuple[float, ...]]:
+    """(mass [kg], centre of mass in the flange frame [m]) of what hangs below the flange
+    beyond franky-sim's own hand model (its 0.73 kg hand body): the fingers and the plug.
+    A Franka compensates the gravity of the load configured in Desk; franky-sim, of the
+    load set here (uncompensated, these 40 g sag the TCP 0.5 mm at 800 N/m)."""
+    link7 = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "robot0_fr3_link7")
+    names = ("robot0_left_finger", "robot0_right_finger", "plug")
+    ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n) for n in names]
+    mass = float(sum(m.body_mass[i] for i in ids))
+    com_w = sum(m.body_mass[i] * d.xipos[i] for i in ids) / mass
+    r = d.xmat[link7].reshape(3, 3)
+    com = r.T @ (com_w - d.xpos[link7]) - np.array([0.0, 0.0, _FLANGE])
+    return mass, tuple(com.tolist())
+
+
 class CellState:
     """The slide's motion and the plug's contact wrench, stepped with the simulation."""
 
@@ -172,6 +189,7 @@ class CellState:
         tau = 1.0 / (2.0 * math.pi * CUTOFF_HZ)
         self.alpha = m.opt.timestep / (m.opt.timestep + tau)
         self.wrench = np.zeros(6)
+        self.robot.set_load(*_load(m, d), (0.0,) * 9)
         self.sim.register_pre_step_callback(lambda _s: self.pre())
         self.sim.register_post_step_callback(lambda _s: self.post())
 

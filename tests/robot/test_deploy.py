@@ -90,12 +90,18 @@ def test_full_depth_within_the_force_limit(robot, skill_file, tmp_path):
 
 
 def test_vibration_1mm_succeeds_2mm_stops(robot, skill_file, tmp_path):
-    out, _, _ = _deploy(robot, skill_file, tmp_path, vibrate=(1.0, 1.0))
-    assert out["outcome"] == "success", out["summary"]["events"]
-    assert out["summary"]["peak_force_n"] <= 25.0
-    out, info, _ = _deploy(robot, skill_file, tmp_path / "b", vibrate=(2.0, 1.0))
-    assert out["outcome"] == "stopped", out["summary"]["events"]
-    assert info["status"] == "stopped"
+    out, _, status = _deploy(robot, skill_file, tmp_path, vibrate=(1.0, 1.0))
+    s = out["summary"]
+    print(f"\n1 mm at 1 Hz: {out['outcome']}, peak {s['peak_force_n']:.1f} N, harness {status}")
+    assert out["outcome"] == "success", s["events"]
+    assert s["peak_force_n"] <= 25.0
+    out, info, status = _deploy(robot, skill_file, tmp_path / "b", vibrate=(2.0, 1.0))
+    s = out["summary"]
+    stop = [e["reason"] for e in s["events"] if e["kind"] == "stop"]
+    print(f"2 mm at 1 Hz: {out['outcome']} {stop}, peak {s['peak_force_n']:.1f} N, {status}")
+    assert out["outcome"] == "stopped", s["events"]
+    assert s["stop_kind"] == "amplitude" and info["status"] == "stopped"
+    assert s["peak_force_n"] <= 25.0
 
 
 def test_jack_4mm_off_ends_without_harm(robot, skill_file, tmp_path):
