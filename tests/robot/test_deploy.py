@@ -83,7 +83,8 @@ def test_full_depth_within_the_force_limit(robot, skill_file, tmp_path):
     assert info["params"]["source"] == "robot" and info["status"] == "succeeded"
     loop = s["loop"]
     print(
-        f"\nloop {loop['rate_hz']:.0f} Hz, p95 tracking {loop['tracking_p95_mm']:.2f} mm, "
+        f"\nloop {loop['rate_hz']:.0f} Hz (wall {loop['wall_rate_hz']:.0f} Hz), "
+        f"p95 tracking {loop['tracking_p95_mm']:.2f} mm, "
         f"peak {s['peak_force_n']:.1f} N, harness {status}"
     )
     assert loop["rate_hz"] >= 500.0
