@@ -8,11 +8,13 @@ with ``MjSpec``, written as MJCF and appended to ``sim.worldbody`` (table, fixtu
 the FR3's link 7 at the flange (the plug, with the skill's tool offset: 0.1 m along the
 flange axis). The arm's joint friction is left out (franky-sim models 0.2-1.1 N m of it; a
 Franka compensates its friction below the torque interface, which franky-sim does not).
+The 40 g below the flange that franky-sim's dynamics model lacks (fingers, plug) are set as
+the robot's load (:func:`_load`), as Desk would have them on a Franka.
 franky-sim leaves ``O_F_ext_hat_K`` at zero; :class:`ContactRobot` reports
 the contact force on the plug there, as a real Franka's estimate would. The fixture's
 slide follows commands read from stdin, one per line, each answered ``ok`` (or JSON):
 ``vibrate A_MM F_HZ`` (a vibration from the moment the plug is 1 mm into the jack),
-``still``, ``reset`` (the slide eased home, then the figures cleared; answered once done),
+``reset`` (the slide eased home, then the figures cleared; answered once done),
 ``status`` (JSON: the deepest insertion [m], the peak contact |F| [N], the peak reported
 |F| [N], the tip [m]), ``quit``. After a reset, the vibration's onset and the figures wait
 for the plug to have left the jack (a run that ended inside it leaves it there; the next
@@ -251,8 +253,6 @@ class CellState:
             if words[:1] == ["vibrate"]:
                 self.vibration = (float(words[1]) * 1e-3, float(words[2]))
                 self.onset = None
-            elif words[:1] == ["still"]:
-                self.vibration = None
             elif words[:1] == ["reset"]:
                 self.reset_pending = True
                 self.homed.clear()
