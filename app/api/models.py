@@ -6,6 +6,7 @@ routes parse and shape.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Query, Response, status
@@ -15,6 +16,8 @@ from app.api.waiting import DEFAULT_WAIT_S, TimeoutQuery, WaitQuery, answer, sta
 from app.schemas import LearnIn, ModelOut
 from app.services import models
 from app.services.models import model_out
+from sim.cell.fixture import FixturePose
+from sim.errors import InvalidParameter
 
 router = APIRouter(prefix="/api/models", tags=["models"])
 
@@ -92,4 +95,44 @@ def export_model(model_id: int, st: StudioDep) -> Response:
         models.model_file(st, model_id),
         media_type="application/octet-stream",
         headers={"Content-Disposition": f'attachment; filename="model_{model_id:04d}.npz"'},
+    )
+
+
+PoseQuery = Annotated[
+    str | None,
+    Query(
+        max_length=100,
+        description='the jack pose "x_mm,y_mm,yaw_deg" (offsets from the default pose)',
+        examples=["10,-5,8"],
+    ),
+]
+
+
+def _pose(text: str) -> FixturePose:
+    """``"x_mm,y_mm,yaw_deg"`` as a jack pose; InvalidParameter (422) naming the query."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise InvalidParameter(
+            f'fixture_pose must be three numbers "x_mm,y_mm,yaw_deg", got {text!r}'
+        )
+    return FixturePose.from_mm_deg(*values)
+
+
+@router.get(
+    "/{model_id}/skill",
+    summary="The model as a skill file at a jack pose (.npz, `lfd-studio deploy --skill`)",
+    responses={200: {"content": {"application/octet-stream": {}}}},
+)
+def export_skill(model_id: int, st: StudioDep, fixture_pose: PoseQuery = None) -> Response:
+    """The skill file (``docs/skills.md``) of a ready model with the jack at
+    ``fixture_pose`` (default: the default pose). 422 for a pose that is not three numbers
+    or lies outside the fixture's range; 404 for an unknown model; 409 for one not ready."""
+    pose = None if fixture_pose is None else _pose(fixture_pose)
+    return Response(
+        models.skill_file(st, model_id, pose),
+        media_type="application/octet-stream",
+        headers={"Content-Disposition": f'attachment; filename="skill_{model_id:04d}.npz"'},
     )
