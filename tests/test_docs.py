@@ -11,8 +11,6 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 DOCS = ROOT / "docs"
-# Pages other branches of issue 34 write; linked from the README before they land.
-PENDING = {"docs/settings.md", "docs/jobs.md", "docs/skills.md"}
 _LINK = re.compile(r"\]\(([^)\s]+)\)")
 
 
@@ -49,8 +47,7 @@ def test_every_relative_link_resolves():
         for target, anchor in _links(page):
             rel = target.relative_to(ROOT).as_posix() if target.is_relative_to(ROOT) else target
             if not target.exists():
-                if rel not in PENDING:
-                    broken.append(f"{page.relative_to(ROOT)} -> {rel}")
+                broken.append(f"{page.relative_to(ROOT)} -> {rel}")
             elif anchor and target.suffix == ".md" and anchor not in _anchors(target):
                 broken.append(f"{page.relative_to(ROOT)} -> {rel}#{anchor}")
     assert not broken, broken

@@ -15,9 +15,9 @@ import argparse
 import json
 
 from app.services.deploy import deploy
+from app.settings import resolve_data_dir
 from app.skill_io import load_skill
 from app.store import Store
-from app.store.store import resolve_data_dir
 
 
 def main(args: argparse.Namespace) -> int:
