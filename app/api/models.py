@@ -6,7 +6,6 @@ routes parse and shape.
 
 from __future__ import annotations
 
-import math
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Query, Response, status
@@ -14,10 +13,10 @@ from fastapi import APIRouter, Query, Response, status
 from app.api.deps import StudioDep
 from app.api.waiting import DEFAULT_WAIT_S, TimeoutQuery, WaitQuery, answer, started
 from app.schemas import LearnIn, ModelOut
+from app.schemas.fixture import FIXTURE_XY_MM, FIXTURE_YAW_DEG
 from app.services import models
 from app.services.models import model_out
 from sim.cell.fixture import FixturePose
-from sim.errors import InvalidParameter
 
 router = APIRouter(prefix="/api/models", tags=["models"])
 
@@ -98,27 +97,34 @@ def export_model(model_id: int, st: StudioDep) -> Response:
     )
 
 
-PoseQuery = Annotated[
-    str | None,
+_FROM = "from its default pose (default 0)"
+XQuery = Annotated[
+    float,
     Query(
-        max_length=100,
-        description='the jack pose "x_mm,y_mm,yaw_deg" (offsets from the default pose)',
-        examples=["10,-5,8"],
+        ge=-FIXTURE_XY_MM,
+        le=FIXTURE_XY_MM,
+        allow_inf_nan=False,
+        description=f"the jack's x offset {_FROM}, +-{FIXTURE_XY_MM:g} mm",
     ),
 ]
-
-
-def _pose(text: str) -> FixturePose:
-    """``"x_mm,y_mm,yaw_deg"`` as a jack pose; InvalidParameter (422) naming the query."""
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        values = []
-    if len(values) != 3 or not all(math.isfinite(v) for v in values):
-        raise InvalidParameter(
-            f'fixture_pose must be three numbers "x_mm,y_mm,yaw_deg", got {text!r}'
-        )
-    return FixturePose.from_mm_deg(*values)
+YQuery = Annotated[
+    float,
+    Query(
+        ge=-FIXTURE_XY_MM,
+        le=FIXTURE_XY_MM,
+        allow_inf_nan=False,
+        description=f"the jack's y offset {_FROM}, +-{FIXTURE_XY_MM:g} mm",
+    ),
+]
+YawQuery = Annotated[
+    float,
+    Query(
+        ge=-FIXTURE_YAW_DEG,
+        le=FIXTURE_YAW_DEG,
+        allow_inf_nan=False,
+        description=f"the jack's yaw {_FROM}, +-{FIXTURE_YAW_DEG:g} deg",
+    ),
+]
 
 
 @router.get(
@@ -126,11 +132,18 @@ def _pose(text: str) -> FixturePose:
     summary="The model as a skill file at a jack pose (.npz, `lfd-studio deploy --skill`)",
     responses={200: {"content": {"application/octet-stream": {}}}},
 )
-def export_skill(model_id: int, st: StudioDep, fixture_pose: PoseQuery = None) -> Response:
-    """The skill file (``docs/skills.md``) of a ready model with the jack at
-    ``fixture_pose`` (default: the default pose). 422 for a pose that is not three numbers
-    or lies outside the fixture's range; 404 for an unknown model; 409 for one not ready."""
-    pose = None if fixture_pose is None else _pose(fixture_pose)
+def export_skill(
+    model_id: int,
+    st: StudioDep,
+    x_mm: XQuery = 0.0,
+    y_mm: YQuery = 0.0,
+    yaw_deg: YawQuery = 0.0,
+) -> Response:
+    """The skill file (``docs/skills.md``) of a ready model with the jack at the pose
+    ``x_mm``, ``y_mm``, ``yaw_deg`` (offsets from the default pose, as ``PUT /api/fixture``
+    takes them; all 0 by default). 422 for an offset outside the fixture's range; 404 for
+    an unknown model; 409 for one not ready."""
+    pose = FixturePose.from_mm_deg(x_mm, y_mm, yaw_deg)
     return Response(
         models.skill_file(st, model_id, pose),
         media_type="application/octet-stream",

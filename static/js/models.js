@@ -113,8 +113,8 @@ async function showModel(id) {
 async function downloadSkill(m, button) {
   await guarded(button, $("#models-error"), async () => {
     const fx = await api("/api/fixture");
-    const pose = `${fx.x_mm},${fx.y_mm},${fx.yaw_deg}`;
-    const res = await fetch(`/api/models/${m.id}/skill${qs({ fixture_pose: pose })}`);
+    const pose = { x_mm: fx.x_mm, y_mm: fx.y_mm, yaw_deg: fx.yaw_deg };
+    const res = await fetch(`/api/models/${m.id}/skill${qs(pose)}`);
     if (!res.ok) {
       const err = await res.json().catch(() => ({}));
       throw new ApiError(res.status, err.error || `http_${res.status}`, err.detail || res.statusText);

@@ -21,7 +21,7 @@ def model_id(inproc):
 
 def test_the_skill_download_is_the_export_at_that_pose(inproc, model_id):
     client, _ = inproc
-    r = client.get(f"/api/models/{model_id}/skill", params={"fixture_pose": "10, -5, 8"})
+    r = client.get(f"/api/models/{model_id}/skill", params={"x_mm": 10, "y_mm": -5, "yaw_deg": 8})
     assert r.status_code == 200, r.text
     assert f'filename="skill_{model_id:04d}.npz"' in r.headers["content-disposition"]
     got = skill_from_bytes(r.content)
@@ -39,10 +39,10 @@ def test_the_skill_download_is_the_export_at_that_pose(inproc, model_id):
 @pytest.mark.parametrize(
     ("query", "status", "says"),
     [
-        ({"fixture_pose": "10,-5"}, 422, 'three numbers \\"x_mm,y_mm,yaw_deg\\"'),
-        ({"fixture_pose": "1.2.3,0,0"}, 422, "got '1.2.3,0,0'"),
-        ({"fixture_pose": "nan,0,0"}, 422, "three numbers"),
-        ({"fixture_pose": "500,0,0"}, 422, "out of range"),
+        ({"x_mm": 61}, 422, "x_mm"),
+        ({"y_mm": "abc"}, 422, "y_mm"),
+        ({"yaw_deg": "nan"}, 422, "yaw_deg"),
+        ({"yaw_deg": -31}, 422, "30"),
     ],
 )
 def test_a_bad_pose_is_a_clear_422(inproc, model_id, query, status, says):

@@ -19,11 +19,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.cli import main
 from app.services.deploy import DeployInterrupted, deploy
 from app.skill_io import export_skill, save_skill
 from app.store import Store
 from sim import Cell, CellConfig
+from tests.support import run_main
 
 HOST = "127.0.0.93"
 JACK = "500,0,100,180"  # mm, deg: the mouth's centre (the cell's jack at its default pose)
@@ -116,23 +116,48 @@ def test_jack_4mm_off_ends_without_harm(robot, skill_file, tmp_path):
     assert out["outcome"] == "stopped" or s["peak_force_n"] <= 25.0
 
 
-def test_no_robot_fails_fast_with_one_line(capsys, skill_file):
+def test_no_robot_fails_fast_with_one_line(skill_file):
     t0 = time.monotonic()
-    code = main(
-        ["deploy", "--skill", skill_file, "--robot", "127.0.0.94", "--jack-pose", JACK, "--dry-run"]
+    code, _, err = run_main(
+        "deploy", "--skill", skill_file, "--robot", "127.0.0.94", "--jack-pose", JACK, "--dry-run"
     )
-    err = capsys.readouterr().err.strip()
+    err = err.strip()
     assert code == 2 and time.monotonic() - t0 < 5.0
     assert len(err.splitlines()) == 1 and "no robot answers at 127.0.0.94" in err
 
 
-def test_a_bad_skill_file_is_refused_before_anything_moves(robot, tmp_path, capsys):
+def test_a_dry_run_only_moves_to_the_approach_pose(robot, skill_file, tmp_path):
+    assert robot.say("reset") == "ok"
+    data = tmp_path / "data"
+    code, out, err = run_main(
+        "deploy",
+        "--skill",
+        skill_file,
+        "--robot",
+        HOST,
+        "--jack-pose",
+        JACK,
+        "--dry-run",
+        "--data",
+        str(data),
+    )
+    assert code == 0 and "dry run: at the approach pose" in out, (out, err)
+    approach = json.loads(out.split("approach pose", 1)[1].split("]", 1)[0] + "]")
+    tip = json.loads(robot.say("status"))["tip_m"]
+    # over the jack at the approach pose (franky-sim's arm, left in its damping-only hold
+    # once franky's motion ends, may sink under its own weight by some millimetres)
+    assert np.linalg.norm(np.subtract(tip[:2], approach[:2])) < 2e-3, (tip, approach)
+    assert approach[2] - 0.015 < tip[2] < approach[2] + 2e-3, (tip, approach)
+    assert approach[2] > 0.15  # above the jack's mouth (z 100 mm): it never went down
+    assert not data.exists()  # no run: nothing stored
+
+
+def test_a_bad_skill_file_is_refused_before_anything_moves(robot, tmp_path):
     assert robot.say("reset") == "ok"
     before = json.loads(robot.say("status"))["tip_m"]
     bad = tmp_path / "bad.npz"
     np.savez(bad, header=np.array('{"format": "lfd-studio-skill", "version": 1}'))
-    code = main(["deploy", "--skill", str(bad), "--robot", HOST, "--jack-pose", JACK])
-    err = capsys.readouterr().err
+    code, _, err = run_main("deploy", "--skill", str(bad), "--robot", HOST, "--jack-pose", JACK)
     assert code == 2 and "lacks the arrays" in err
     after = json.loads(robot.say("status"))["tip_m"]
     assert np.linalg.norm(np.subtract(after, before)) < 2e-4  # nothing moved
