@@ -16,8 +16,10 @@ from sim.cell.geometry import CellGeometry
 PLUG_BITS = 2
 JACK_BITS = 2
 TABLE_BITS = 4
-#: The hole's floor alone (a round part's flat foot collides with it, not the walls).
+#: A round hole's floor, and its mouth (chamfer strips, top plate): a round part's
+#: chamfered tip meets them, its capsule side only the walls (JACK_BITS).
 FLOOR_BITS = 8
+MOUTH_BITS = 16
 
 
 def box(
@@ -61,7 +63,7 @@ def add_fixture(world: mujoco.MjsBody, g: CellGeometry) -> None:
         (0.04, 0.04, floor_z / 2),
         (0, 0, floor_z / 2),
         (0.55, 0.57, 0.6, 1),
-        JACK_BITS | FLOOR_BITS,
+        FLOOR_BITS if g.plug_shape == "cylinder" else JACK_BITS,
         g,
     )
     base.mass = g.fixture_mass
@@ -229,7 +231,7 @@ def _round_hole(fixture: mujoco.MjsBody, g: CellGeometry) -> None:
                 (c * math.sqrt(2) / 2, (r + c + t) * tan, t),
                 ((r + off) * cs, (r + off) * sn, mz + c / 2 - t / math.sqrt(2)),
                 black,
-                JACK_BITS,
+                MOUTH_BITS,
                 g,
                 quat,
             )
@@ -240,7 +242,7 @@ def _round_hole(fixture: mujoco.MjsBody, g: CellGeometry) -> None:
             (ring / 2, (r + c + ring) * tan, 0.002),
             (top_r * cs, top_r * sn, mz + c - 0.002),
             black,
-            JACK_BITS,
+            MOUTH_BITS,
             g,
             qz,
         )

@@ -27,7 +27,15 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from sim.cell._spec_parts import FLOOR_BITS, PLUG_BITS, TABLE_BITS, add_fixture, box
+from sim.cell._spec_parts import (
+    FLOOR_BITS,
+    JACK_BITS,
+    MOUTH_BITS,
+    PLUG_BITS,
+    TABLE_BITS,
+    add_fixture,
+    box,
+)
 from sim.cell.geometry import CellGeometry
 
 #: Panda joint torque limits [N m] (Franka's published constants).
@@ -201,35 +209,40 @@ def _round_part(
     tip: float,
     rgba: tuple[float, float, float, float],
 ) -> mujoco.MjsGeom:
-    """A round part as MuJoCo collides it fast: a capsule of the part's radius whose
-    cylinder runs from the part's top to one radius above its tip (so its side is the
-    part's side exactly, and its rounded end the lead-in, reaching the tip), and a thin
-    square foot at the tip inscribed within the chamfered end (the flat face that seats
-    on the hole's floor). A capsule against the hole's wall boxes is an analytic test;
-    the chamfered cylinder as a convex mesh went through the general convex one, about
-    twice the cost of a contact step. The true shape is drawn, not collided."""
+    """A round part as MuJoCo collides it fast, in two pieces with their own partners.
+
+    Its side is a capsule of the part's radius whose cylinder runs from the part's top to
+    its chamfer (its rounded end reaches past the tip, inside the floor): it meets the
+    hole's walls only (``JACK_BITS``; capsule against box is an analytic test). Its
+    chamfered tip is a short convex frustum (16 sides) that meets the hole's mouth
+    (chamfer strips, top plate: ``MOUTH_BITS``), its floor (``FLOOR_BITS``) and the table,
+    so the part enters, lands and seats where its true tip is; deep in the hole its
+    bounds no longer overlap the mouth's, and only the capsule's tests remain. The true
+    shape is drawn, not collided."""
     r, hz = g.plug_width / 2, g.plug_length / 2
-    half = hz - r / 2  # the capsule's cylinder: from tip - 2 hz to tip - r
+    c = max(min(g.plug_chamfer, r / 2), 1e-4)
+    half = hz - r / 2 - c / 2  # the capsule's cylinder: from tip - 2 hz + r to tip - c
     part = sensor.add_geom(
         name="plug_body",
         type=mujoco.mjtGeom.mjGEOM_CAPSULE,
         size=[r, half, 0],
-        pos=[0, 0, tip - r - half],
+        pos=[0, 0, tip - c - half],
     )
-    part.rgba = [0, 0, 0, 0]
-    foot_t = min(0.0005, hz / 4)
-    a = (r - g.plug_chamfer) / math.sqrt(2) if g.plug_chamfer < r else r / 2
+    ring = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
+    xy = np.column_stack([np.cos(ring), np.sin(ring)])
+    layers = [(xy * r * np.cos(np.pi / 16), tip - 2.0 * c), (xy * (r - c), tip)]
+    verts = np.concatenate([np.column_stack([p, np.full(len(p), z)]) for p, z in layers])
+    mesh = spec.add_mesh()
+    mesh.name = "plug_tip_mesh"
+    mesh.uservert = verts.ravel().tolist()
     foot = sensor.add_geom(
-        name="plug_foot",
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        size=[a, a, foot_t],
-        pos=[0, 0, tip - foot_t],
+        name="plug_tip", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="plug_tip_mesh"
     )
-    foot.rgba = [0, 0, 0, 0]
     foot.mass = 0.0
-    part.contype = part.conaffinity = PLUG_BITS | TABLE_BITS
-    foot.contype = foot.conaffinity = FLOOR_BITS | TABLE_BITS  # the capsule meets the walls
+    part.contype = part.conaffinity = JACK_BITS
+    foot.contype = foot.conaffinity = MOUTH_BITS | FLOOR_BITS | TABLE_BITS
     for geom in (part, foot):
+        geom.rgba = [0, 0, 0, 0]
         geom.friction = [g.friction, 0.005, 0.0001]
         geom.solref = [g.solref_timeconst, 1.0]
         geom.condim = 3
