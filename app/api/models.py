@@ -97,34 +97,19 @@ def export_model(model_id: int, st: StudioDep) -> Response:
     )
 
 
-_FROM = "from its default pose (default 0)"
-XQuery = Annotated[
-    float,
-    Query(
-        ge=-FIXTURE_XY_MM,
-        le=FIXTURE_XY_MM,
+def _offset(limit: float, what: str) -> Any:
+    """A jack offset query number within [-limit, limit] (the schema states the range)."""
+    return Query(
+        ge=-limit,
+        le=limit,
         allow_inf_nan=False,
-        description=f"the jack's x offset {_FROM}, +-{FIXTURE_XY_MM:g} mm",
-    ),
-]
-YQuery = Annotated[
-    float,
-    Query(
-        ge=-FIXTURE_XY_MM,
-        le=FIXTURE_XY_MM,
-        allow_inf_nan=False,
-        description=f"the jack's y offset {_FROM}, +-{FIXTURE_XY_MM:g} mm",
-    ),
-]
-YawQuery = Annotated[
-    float,
-    Query(
-        ge=-FIXTURE_YAW_DEG,
-        le=FIXTURE_YAW_DEG,
-        allow_inf_nan=False,
-        description=f"the jack's yaw {_FROM}, +-{FIXTURE_YAW_DEG:g} deg",
-    ),
-]
+        description=f"the jack's {what} from its default pose (default 0)",
+    )
+
+
+XQuery = Annotated[float, _offset(FIXTURE_XY_MM, f"x offset, +-{FIXTURE_XY_MM:g} mm")]
+YQuery = Annotated[float, _offset(FIXTURE_XY_MM, f"y offset, +-{FIXTURE_XY_MM:g} mm")]
+YawQuery = Annotated[float, _offset(FIXTURE_YAW_DEG, f"yaw, +-{FIXTURE_YAW_DEG:g} deg")]
 
 
 @router.get(

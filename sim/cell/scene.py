@@ -162,7 +162,7 @@ def _part_geom(
     bevelled (MuJoCo collides a mesh as its convex hull, which this one is)."""
     rgba = (0.85, 0.9, 0.95, 0.85)
     hx, hy, hz = g.plug_width / 2, g.plug_height / 2, g.plug_length / 2
-    if g.plug_shape == "cylinder" and 2 * hz > hx:
+    if g.plug_shape == "cylinder" and 2 * hz > hx + _tip_chamfer(g):
         return _round_part(spec, sensor, g, tip, rgba)
     if g.plug_chamfer <= 0.0 and g.plug_shape == "box":
         return box(
@@ -202,6 +202,12 @@ def _part_geom(
     return geom
 
 
+def _tip_chamfer(g: CellGeometry) -> float:
+    """The chamfer [m] of a round part's collided tip: the part's, at most half its radius
+    and at least 0.1 mm (the tip's frustum needs a height)."""
+    return max(min(g.plug_chamfer, g.plug_width / 4), 1e-4)
+
+
 def _round_part(
     spec: mujoco.MjSpec,
     sensor: mujoco.MjsBody,
@@ -220,7 +226,7 @@ def _round_part(
     bounds no longer overlap the mouth's, and only the capsule's tests remain. The true
     shape is drawn, not collided."""
     r, hz = g.plug_width / 2, g.plug_length / 2
-    c = max(min(g.plug_chamfer, r / 2), 1e-4)
+    c = _tip_chamfer(g)
     half = hz - r / 2 - c / 2  # the capsule's cylinder: from tip - 2 hz + r to tip - c
     part = sensor.add_geom(
         name="plug_body",
