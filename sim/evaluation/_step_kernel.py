@@ -46,10 +46,13 @@ def push_window(
 
 @kernel
 def reset_extremes(ext: np.ndarray) -> None:
-    """Empty the tick's extremes ``ext`` (4, 3) (max, its time, min, its time)."""
+    """Empty the tick's extremes ``ext`` (6, 3) (max, its time, min, its time, and the
+    wall's push at each, :func:`fold_step`)."""
     for ax in range(3):
         ext[0, ax] = -np.inf
         ext[2, ax] = np.inf
+        ext[4, ax] = 0.0
+        ext[5, ax] = 0.0
 
 
 @kernel
@@ -79,21 +82,32 @@ def fold_step(
     walls: np.ndarray,
     wall_force: np.ndarray,
     rt: np.ndarray,
+    mu: float,
 ) -> None:
     """One control-rate sample: the deviation ``tcp - x_ref`` (3,) [m] into the tick's
-    extremes ``ext`` (4, 3), and, per band of the contact fit, where the contact force
+    extremes ``ext`` (6, 3) (rows 4 and 5: at the sample of the maximum, the push on the
+    part along +axis beyond what friction ``mu`` on the force's other components could
+    make, a wall's [N], 0 where none; at the minimum's, the same along -axis, negative),
+    and, per band of the contact fit, where the contact force
     (3,) [N] along a lateral axis exceeds the band's ``wall_force`` (NBAND,), into that
     wall's points ``walls`` (NBAND, 3, 2, NB, 3) (per wall, 0: force < 0, 1: force > 0,
     its points' sample count, sum of times [s] and of deviations [m]; one point per
     sample, the last point of a tick taking the rest). Positions and force are in the
     base frame."""
-    fold_deviation(tcp, x_ref, t, ext, rt)
     nb = walls.shape[3]
     for ax in range(N_LATERAL):
+        d = axis_component(rt, tcp, ax) - axis_component(rt, x_ref, ax)
         f = axis_component(rt, force, ax)
+        perp = np.sqrt(max(force[0] ** 2 + force[1] ** 2 + force[2] ** 2 - f * f, 0.0))
+        wall = max(abs(f) - mu * perp, 0.0)
+        if d > ext[0, ax]:
+            ext[0, ax], ext[1, ax] = d, t
+            ext[4, ax] = wall if f > 0.0 else 0.0
+        if d < ext[2, ax]:
+            ext[2, ax], ext[3, ax] = d, t
+            ext[5, ax] = -wall if f < 0.0 else 0.0
         if abs(f) <= np.min(wall_force):
             continue  # no band's contact
-        d = axis_component(rt, tcp, ax) - axis_component(rt, x_ref, ax)
         w = 0 if f < 0.0 else 1
         for band in range(wall_force.shape[0]):
             if abs(f) <= wall_force[band]:

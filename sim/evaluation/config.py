@@ -107,6 +107,15 @@ class EvaluationConfig:
         low_fit_ratio: the second band's bound holds for every grid frequency whose
             residual is within this factor of the best's (its first contacts leave the
             frequency open); band 0 uses its best frequency alone.
+        drag_force: the least contact force [N] toward a swing's extreme that shows the
+            part dragged there by the wall behind it (:mod:`sim.evaluation.drag`). None
+            (the default): :meth:`resolved` for the hole, ``contact_force`` where
+            nothing but the walls pushes the part, ``low_fit_force`` (above the latch
+            tab's push) where a latch does.
+        wall_friction: the friction coefficient of the part on its hole's surfaces: a
+            push along an axis counts as a wall's only beyond what friction on the
+            contact force's other components could make (a floor's friction drags the
+            part with it at no gap); :meth:`resolved` takes the task's.
     """
 
     band_min: tuple[float, float, float] = (0.15, 0.15, 1.0)
@@ -148,6 +157,8 @@ class EvaluationConfig:
     low_fit_max_hz: float = 2.6
     low_fit_force: float = 1.0
     low_fit_ratio: float = 1.25
+    drag_force: float | None = None
+    wall_friction: float = 0.3
 
     @classmethod
     def with_limits(
@@ -181,15 +192,30 @@ class EvaluationConfig:
             given[lim.field] = float(v) * lim.scale
         return replace(cls(), **given)
 
-    def resolved(self, clearance: float) -> EvaluationConfig:
-        """This configuration for a part with ``clearance`` [m] per side in its hole:
-        ``clearance`` filled in where None, and the resolution band where None as the
-        play across the opening, ``2 * clearance``. Raises :class:`InvalidParameter`
-        for a clearance outside [0, 5] mm."""
+    def resolved(
+        self, clearance: float, *, latch: bool = True, friction: float | None = None
+    ) -> EvaluationConfig:
+        """This configuration for a part with ``clearance`` [m] per side in its hole
+        (``latch``: a spring tab also pushes it there; ``friction``: its coefficient
+        there, None keeps ``wall_friction``): ``clearance`` filled in where None, the
+        resolution band where None as the play across the opening, ``2 * clearance``,
+        and ``drag_force`` where None. Raises :class:`InvalidParameter` for a clearance
+        outside [0, 5] mm."""
         if not (math.isfinite(clearance) and 0.0 <= clearance <= 0.005):
             raise InvalidParameter(f"clearance must be within [0, 0.005] m, got {clearance}")
         c = self.clearance if self.clearance is not None else float(clearance)
-        return replace(self, clearance=c, amplitude_band=self._band(c))
+        drag = self.drag_force
+        if drag is None:
+            drag = self.low_fit_force if latch else self.contact_force
+        mu = self.wall_friction if friction is None else float(friction)
+        return replace(
+            self, clearance=c, amplitude_band=self._band(c), drag_force=drag, wall_friction=mu
+        )
+
+    @property
+    def wall_drag_force(self) -> float:
+        """``drag_force`` [N]; before :meth:`resolved`, as for a hole with a latch."""
+        return self.low_fit_force if self.drag_force is None else self.drag_force
 
     def _band(self, clearance: float | None) -> float | None:
         """The band's width [m]: the one set, else the play across (``2 * clearance``),
@@ -251,8 +277,10 @@ class EvaluationConfig:
             "low_fit_max_hz": (self.low_fit_max_hz, 0.1, 50.0),
             "low_fit_force": (self.low_fit_force, 0.0, 50.0),
             "low_fit_ratio": (self.low_fit_ratio, 1.0, 10.0),
+            "wall_friction": (self.wall_friction, 0.0, 2.0),
         }
-        for name, lo, hi in (("amplitude_band", 0.0, 0.005), ("clearance", 0.0, 0.005)):
+        optional = (("amplitude_band", 0.0, 0.005), ("clearance", 0.0, 0.005))
+        for name, lo, hi in (*optional, ("drag_force", 0.0, 50.0)):
             v = getattr(self, name)
             if v is not None:
                 checks[name] = (v, lo, hi)

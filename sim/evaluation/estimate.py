@@ -5,6 +5,7 @@ them, per lateral axis, once per tick:
 
 - the certain lower bound, ``amplitude_floor`` (:mod:`sim.evaluation.floor`), raised
   for a slow motion mid-swing (:mod:`sim.evaluation.follow`);
+- each swing from wall to wall with the play it left out (:mod:`sim.evaluation.drag`);
 - trust 2, regular swings (:mod:`sim.evaluation.regular`), else trust 1, a half swing
   through the reference (:mod:`sim.evaluation.half_swing`), else trust 1, the first
   excursion of a slow motion; a slow motion's newest extreme is judged at least at its
@@ -24,6 +25,7 @@ import numpy as np
 from sim.evaluation._jit import kernel
 from sim.evaluation._step_kernel import N_LATERAL
 from sim.evaluation.config import EvaluationConfig, params_of
+from sim.evaluation.drag import swing_play
 from sim.evaluation.floor import half_swing_floor, last_swing
 from sim.evaluation.follow import mid_swing_distance, reference_distance
 from sim.evaluation.half_swing import through_reference
@@ -36,7 +38,8 @@ __all__ = ["Estimate", "EstimateParams", "swing_tick"]
 
 class EstimateParams(NamedTuple):
     """The estimate's thresholds (:class:`EvaluationConfig` fields, [m] and [s]);
-    ``slow_rise`` and ``follow_rise`` are infinite after the latch's click."""
+    ``slow_rise`` and ``follow_rise`` are infinite after the latch's click; ``drag_force``
+    [N] and the ``play`` across the opening [m] (0 while the clearance is not known)."""
 
     swing_min: float
     small_swing: float
@@ -44,10 +47,13 @@ class EstimateParams(NamedTuple):
     extreme_ratio: float
     slow_rise: float
     follow_rise: float
+    drag_force: float
+    play: float
 
     @classmethod
     def of(cls, c: EvaluationConfig) -> EstimateParams:
-        return params_of(cls, c)
+        play = 0.0 if c.clearance is None else 2.0 * c.clearance
+        return params_of(cls, c, drag_force=c.wall_drag_force, play=play)
 
 
 class Estimate(NamedTuple):
@@ -72,18 +78,21 @@ def _estimate_axis(s: SwingTrack, p: EstimateParams, out: Estimate, ax: int) -> 
     n = s.n_confirmed[ax]
     if n < 1.0:
         return
-    floor = half_swing_floor(s, ax)
+    floor = half_swing_floor(s, ax, p.drag_force, p.play)
     mid = mid_swing_distance(s, ax, p.swing_min, p.slow_rise, p.follow_rise)
     out.amplitude_floor[ax] = max(floor, mid)
     slow = reference_distance(s, ax, p.slow_rise, p.follow_rise)
     regular, s1, s2, period = regular_swings(s, ax, p.regular)
     if regular:
-        out.amplitude[ax] = max(0.25 * (s1 + s2), slow)
+        walls = swing_play(s, ax, 0, p.drag_force, p.play)
+        walls += swing_play(s, ax, 1, p.drag_force, p.play)
+        out.amplitude[ax] = max(0.25 * (s1 + s2 + walls), slow)
         out.frequency[ax] = 1.0 / period if period > 0.0 else 0.0
         out.trust[ax] = 2
     elif through_reference(s, ax, p.swing_min, p.extreme_ratio):
         half = s.t_confirmed[ax, 0] - s.t_confirmed[ax, 1]
-        out.amplitude[ax] = max(0.5 * last_swing(s, ax), slow)
+        swing = last_swing(s, ax) + swing_play(s, ax, 0, p.drag_force, p.play)
+        out.amplitude[ax] = max(0.5 * swing, slow)
         out.frequency[ax] = 0.5 / half if half > 0.0 else 0.0
         out.trust[ax] = 1
     elif slow > 0.0:

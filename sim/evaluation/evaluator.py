@@ -105,8 +105,9 @@ class ForceStateEvaluator:
         self._states = ForceStates.empty(max(2, round(config.history / config.period)))
         self._state_params = ForceStateParams.of(config)
         self._state_out = ForceStateOut.empty()
-        #: (4, 3) the tick's deviation max, its time, min, its time [m, s]
-        self.extremes = np.zeros((4, 3))
+        #: (6, 3) the tick's deviation max, its time, min, its time [m, s], and its
+        #: largest wall push along each axis, + and - [N] (``fold_step``)
+        self.extremes = np.zeros((6, 3))
         reset_extremes(self.extremes)
         self.swing = SwingTrack.empty()
         self._swing_params = SwingParams.of(config)
@@ -118,6 +119,8 @@ class ForceStateEvaluator:
         #: the wall-contact fit; ``fit.state.walls``: this tick's wall points (filled at
         #: the control rate by ``fold_step``)
         self.fit = ContactFit(config)
+        #: the friction coefficient that tells a wall's push from friction (``fold_step``)
+        self.mu = float(config.wall_friction)
         self._fit_on = True
 
     def push(self, force: np.ndarray) -> None:
@@ -139,7 +142,9 @@ class ForceStateEvaluator:
         if push:
             self.push(force)
         fit = self.fit
-        fold_step(tcp, x_ref, force, t, self.extremes, fit.state.walls, fit.wall_force, self.rt)
+        fold_step(
+            tcp, x_ref, force, t, self.extremes, fit.state.walls, fit.wall_force, self.rt, self.mu
+        )
 
     def reseat(self, deviation: np.ndarray) -> None:
         """The latch's click at the TCP's deviation (3,) [m] (base frame).

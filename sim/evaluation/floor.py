@@ -6,11 +6,14 @@ twice the jack's amplitude plus the play; half the largest swing the tracker has
 since its last confirmed extreme (the running one included) never exceeds the jack's
 amplitude by more than half the play, so the stop may act on it mid-swing, before a
 whole swing is confirmed. (The play is the resolution band's, :mod:`sim.evaluation.stop`.)
+A swing from wall to wall is the jack's less the play (:mod:`sim.evaluation.drag`): its
+half plus half the play is the jack's amplitude, or, mid-swing, a bound of it.
 """
 
 from __future__ import annotations
 
 from sim.evaluation._jit import kernel
+from sim.evaluation.drag import running_play, swing_play
 from sim.evaluation.swing import SwingTrack
 
 __all__ = ["half_swing_floor", "last_swing"]
@@ -25,7 +28,9 @@ def last_swing(s: SwingTrack, ax: int) -> float:
 
 
 @kernel
-def half_swing_floor(s: SwingTrack, ax: int) -> float:
-    """Half the larger of the newest swing and the motion in progress [m]."""
-    partial = abs(s.extreme[ax] - s.confirmed[ax, 0])
-    return 0.5 * max(partial, last_swing(s, ax))
+def half_swing_floor(s: SwingTrack, ax: int, drag_force: float, play: float) -> float:
+    """Half the larger of the newest swing and the motion in progress [m], each with the
+    play it left out where it ran from wall to wall."""
+    partial = abs(s.extreme[ax] - s.confirmed[ax, 0]) + running_play(s, ax, drag_force, play)
+    swing = last_swing(s, ax) + swing_play(s, ax, 0, drag_force, play)
+    return 0.5 * max(partial, swing)

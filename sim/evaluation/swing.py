@@ -51,6 +51,10 @@ class SwingTrack(NamedTuple):
         in_contact: 1 while the part was in contact at the last tick.
         confirmed, t_confirmed, rise: the confirmed extremes [m], their times [s] and
             rise times [s].
+        f_extreme, f_confirmed: a wall's push on the part toward the running extreme at
+            its sample [N] (positive at a maximum, negative at a minimum, 0 where none;
+            :func:`~sim.evaluation._step_kernel.fold_step`), and the same for the
+            confirmed extremes (:mod:`sim.evaluation.drag` reads them).
     """
 
     direction: np.ndarray
@@ -66,13 +70,13 @@ class SwingTrack(NamedTuple):
     confirmed: np.ndarray
     t_confirmed: np.ndarray
     rise: np.ndarray
+    f_extreme: np.ndarray
+    f_confirmed: np.ndarray
 
     @classmethod
     def empty(cls) -> SwingTrack:
-        z, kept = np.zeros, (3, KEPT)
-        return cls(
-            z(3), z(3), z(3), z(3), z(3), z(3), z(3), z(3), z(3), z(3), z(kept), z(kept), z(kept)
-        )
+        kept = ("confirmed", "t_confirmed", "rise", "f_confirmed")
+        return cls(**{f: np.zeros((3, KEPT) if f in kept else 3) for f in cls._fields})
 
 
 class SwingParams(NamedTuple):
@@ -98,6 +102,8 @@ def _confirm(s: SwingTrack, ax: int) -> None:
         s.confirmed[ax, j] = s.confirmed[ax, j - 1]
         s.t_confirmed[ax, j] = s.t_confirmed[ax, j - 1]
         s.rise[ax, j] = s.rise[ax, j - 1]
+        s.f_confirmed[ax, j] = s.f_confirmed[ax, j - 1]
+    s.f_confirmed[ax, 0] = s.f_extreme[ax]
     s.confirmed[ax, 0] = s.extreme[ax]
     s.t_confirmed[ax, 0] = s.t_extreme[ax]
     s.rise[ax, 0] = s.t_extreme[ax] - s.t_rise[ax]
@@ -106,16 +112,18 @@ def _confirm(s: SwingTrack, ax: int) -> None:
 
 
 @kernel
-def _extreme(s: SwingTrack, ax: int, value: float, t: float) -> None:
-    """A new running extreme ``value`` [m] at ``t`` [s]; its rise starts at the last
-    crossing of the reference."""
+def _extreme(s: SwingTrack, ax: int, value: float, t: float, force: float) -> None:
+    """A new running extreme ``value`` [m] at ``t`` [s], the contact force toward it
+    ``force`` [N] in its tick; its rise starts at the last crossing of the reference."""
     s.extreme[ax], s.t_extreme[ax], s.t_rise[ax] = value, t, s.t_cross[ax]
+    s.f_extreme[ax] = force
 
 
 @kernel
 def track(s: SwingTrack, p: SwingParams, ext: np.ndarray, t: float, active: bool) -> None:
     """Advance every lateral axis by one tick at ``t`` [s] with the tick's deviation
-    extremes ``ext`` (4, 3) (max, its time, min, its time); ``active``: the part touched
+    extremes ``ext`` (6, 3) (max, its time, min, its time, a wall's push at each);
+    ``active``: the part touched
     something within ``contact_hold`` s."""
     for ax in range(N_LATERAL):
         if ext[2, ax] > ext[0, ax]:
@@ -140,10 +148,10 @@ def track(s: SwingTrack, p: SwingParams, ext: np.ndarray, t: float, active: bool
         if d == 0.0:
             if hi - s.baseline[ax] >= p.reversal:
                 s.direction[ax] = 1.0
-                _extreme(s, ax, hi, t_hi)
+                _extreme(s, ax, hi, t_hi, ext[4, ax])
             elif s.baseline[ax] - lo >= p.reversal:
                 s.direction[ax] = -1.0
-                _extreme(s, ax, lo, t_lo)
+                _extreme(s, ax, lo, t_lo, ext[5, ax])
             else:
                 s.baseline[ax] += p.base_alpha * (0.5 * (hi + lo) - s.baseline[ax])
                 s.t_start[ax] = t
@@ -151,20 +159,20 @@ def track(s: SwingTrack, p: SwingParams, ext: np.ndarray, t: float, active: bool
         anchor = s.confirmed[ax, 0] if s.n_confirmed[ax] > 0 else s.baseline[ax]
         if d > 0.0:
             if hi > s.extreme[ax]:
-                _extreme(s, ax, hi, t_hi)
+                _extreme(s, ax, hi, t_hi, ext[4, ax])
             back = s.extreme[ax] - lo if t_lo >= s.t_extreme[ax] else 0.0  # a min after the max
             if back >= max(p.reversal, p.fraction * abs(s.extreme[ax] - anchor)):
                 _confirm(s, ax)
                 s.direction[ax] = -1.0
-                _extreme(s, ax, lo, t_lo)
+                _extreme(s, ax, lo, t_lo, ext[5, ax])
         else:
             if lo < s.extreme[ax]:
-                _extreme(s, ax, lo, t_lo)
+                _extreme(s, ax, lo, t_lo, ext[5, ax])
             back = hi - s.extreme[ax] if t_hi >= s.t_extreme[ax] else 0.0
             if back >= max(p.reversal, p.fraction * abs(s.extreme[ax] - anchor)):
                 _confirm(s, ax)
                 s.direction[ax] = 1.0
-                _extreme(s, ax, hi, t_hi)
+                _extreme(s, ax, hi, t_hi, ext[4, ax])
         if t - s.t_extreme[ax] > p.settle:
             s.direction[ax] = 0.0
             s.n_confirmed[ax] = 0.0

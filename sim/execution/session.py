@@ -82,7 +82,9 @@ class RunSession:
         # judged along the jack's axes (a yawed jack's slide is its y), see the evaluator
         # its resolution band is the part's play across its hole (sim.evaluation.stop)
         self.evaluator = ForceStateEvaluator(
-            cfg.evaluation.resolved(cell.geometry.play),
+            cfg.evaluation.resolved(
+                cell.geometry.play, latch=cell.task.has_latch, friction=cell.geometry.friction
+            ),
             self.dt,
             axes=cell.jack_frame().rotation,
         )
@@ -199,6 +201,7 @@ class RunSession:
         adm, push = self.adm, self.evaluator.push
         ext, dt, rt = self.evaluator.extremes, self.dt, self.evaluator.rt
         walls, wall_force = self.evaluator.fit.state.walls, self.evaluator.fit.wall_force
+        mu = self.evaluator.mu
         use_adm = self.cfg.use_admittance
         trace = self.trace
 
@@ -211,7 +214,7 @@ class RunSession:
                 cmd[:] = rows[i]
                 np.negative(fexp[i], out=ff)
             push(force)
-            fold_step(tcp, rows[i], force, k[0] * dt, ext, walls, wall_force, rt)
+            fold_step(tcp, rows[i], force, k[0] * dt, ext, walls, wall_force, rt, mu)
             if trace is not None:
                 trace.step(int(k[0]), force, tcp, rows[i])
             k[0] += 1

@@ -34,7 +34,10 @@ def _case(meta: dict[str, object]) -> str:
 
 def _config(meta: dict[str, object]) -> EvaluationConfig:
     """The default evaluation for the run's task (a trace that names none is RJ45's)."""
-    return EvaluationConfig().resolved(load_task(meta.get("task")).clearance)  # type: ignore[arg-type]
+    task = load_task(meta.get("task"))  # type: ignore[arg-type]
+    return EvaluationConfig().resolved(
+        task.clearance, latch=task.has_latch, friction=task.geometry.friction
+    )
 
 
 @pytest.fixture(scope="module")
