@@ -46,13 +46,13 @@ def push_window(
 
 @kernel
 def reset_extremes(ext: np.ndarray) -> None:
-    """Empty the tick's extremes ``ext`` (6, 3) (max, its time, min, its time, and the
-    wall's push at each, :func:`fold_step`)."""
+    """Empty the tick's extremes ``ext`` (8, 3) (max, its time, min, its time, and the
+    walls' pushes, :func:`fold_step`)."""
     for ax in range(3):
         ext[0, ax] = -np.inf
         ext[2, ax] = np.inf
-        ext[4, ax] = 0.0
-        ext[5, ax] = 0.0
+        for r in range(4, 8):
+            ext[r, ax] = 0.0
 
 
 @kernel
@@ -85,10 +85,11 @@ def fold_step(
     mu: float,
 ) -> None:
     """One control-rate sample: the deviation ``tcp - x_ref`` (3,) [m] into the tick's
-    extremes ``ext`` (6, 3) (rows 4 and 5: at the sample of the maximum, the push on the
-    part along +axis beyond what friction ``mu`` on the force's other components could
-    make, a wall's [N], 0 where none; at the minimum's, the same along -axis, negative),
-    and, per band of the contact fit, where the contact force
+    extremes ``ext`` (8, 3) (a wall's push on the part along the axis: its part beyond
+    what friction ``mu`` on the force's other components could make [N], signed; rows 4
+    and 5: the push along +axis at the sample of the maximum, along -axis (negative) at
+    the minimum's, 0 where none; rows 6 and 7: the tick's largest push along +axis and
+    along -axis, 0 where none), and, per band of the contact fit, where the contact force
     (3,) [N] along a lateral axis exceeds the band's ``wall_force`` (NBAND,), into that
     wall's points ``walls`` (NBAND, 3, 2, NB, 3) (per wall, 0: force < 0, 1: force > 0,
     its points' sample count, sum of times [s] and of deviations [m]; one point per
@@ -100,6 +101,10 @@ def fold_step(
         f = axis_component(rt, force, ax)
         perp = np.sqrt(max(force[0] ** 2 + force[1] ** 2 + force[2] ** 2 - f * f, 0.0))
         wall = max(abs(f) - mu * perp, 0.0)
+        if f > 0.0:
+            ext[6, ax] = max(ext[6, ax], wall)
+        else:
+            ext[7, ax] = min(ext[7, ax], -wall)
         if d > ext[0, ax]:
             ext[0, ax], ext[1, ax] = d, t
             ext[4, ax] = wall if f > 0.0 else 0.0

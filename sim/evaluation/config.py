@@ -107,15 +107,19 @@ class EvaluationConfig:
         low_fit_ratio: the second band's bound holds for every grid frequency whose
             residual is within this factor of the best's (its first contacts leave the
             frequency open); band 0 uses its best frequency alone.
-        drag_force: the least contact force [N] toward a swing's extreme that shows the
-            part dragged there by the wall behind it (:mod:`sim.evaluation.drag`). None
-            (the default): :meth:`resolved` for the hole, ``contact_force`` where
-            nothing but the walls pushes the part, ``low_fit_force`` (above the latch
-            tab's push) where a latch does.
+        drag_force: the least push of a wall [N] at a swing's extreme that places the
+            part at the wall's gap there (:mod:`sim.evaluation.drag`). None (the
+            default): :meth:`resolved` for the hole, ``contact_force`` where nothing but
+            the walls pushes the part, infinite (the rule off) where a latch does: its
+            spring tab pushes the part at no fixed gap, and a part pressed against the
+            wall through the tab sits at the tab's compression, not at the clearance.
         wall_friction: the friction coefficient of the part on its hole's surfaces: a
             push along an axis counts as a wall's only beyond what friction on the
             contact force's other components could make (a floor's friction drags the
             part with it at no gap); :meth:`resolved` takes the task's.
+        impact_window: how long after a swing's extreme [s] a wall's push against the
+            motion counts as the part having hit the wall ahead there (the wrist
+            sensor's lag, a few control steps).
     """
 
     band_min: tuple[float, float, float] = (0.15, 0.15, 1.0)
@@ -159,6 +163,7 @@ class EvaluationConfig:
     low_fit_ratio: float = 1.25
     drag_force: float | None = None
     wall_friction: float = 0.3
+    impact_window: float = 0.02
 
     @classmethod
     def with_limits(
@@ -206,7 +211,7 @@ class EvaluationConfig:
         c = self.clearance if self.clearance is not None else float(clearance)
         drag = self.drag_force
         if drag is None:
-            drag = self.low_fit_force if latch else self.contact_force
+            drag = math.inf if latch else self.contact_force
         mu = self.wall_friction if friction is None else float(friction)
         return replace(
             self, clearance=c, amplitude_band=self._band(c), drag_force=drag, wall_friction=mu
@@ -215,7 +220,7 @@ class EvaluationConfig:
     @property
     def wall_drag_force(self) -> float:
         """``drag_force`` [N]; before :meth:`resolved`, as for a hole with a latch."""
-        return self.low_fit_force if self.drag_force is None else self.drag_force
+        return math.inf if self.drag_force is None else self.drag_force
 
     def _band(self, clearance: float | None) -> float | None:
         """The band's width [m]: the one set, else the play across (``2 * clearance``),
@@ -278,9 +283,11 @@ class EvaluationConfig:
             "low_fit_force": (self.low_fit_force, 0.0, 50.0),
             "low_fit_ratio": (self.low_fit_ratio, 1.0, 10.0),
             "wall_friction": (self.wall_friction, 0.0, 2.0),
+            "impact_window": (self.impact_window, 0.0, 0.2),
         }
         optional = (("amplitude_band", 0.0, 0.005), ("clearance", 0.0, 0.005))
-        for name, lo, hi in (*optional, ("drag_force", 0.0, 50.0)):
+        drag = () if self.drag_force == math.inf else (("drag_force", 0.0, 50.0),)
+        for name, lo, hi in (*optional, *drag):
             v = getattr(self, name)
             if v is not None:
                 checks[name] = (v, lo, hi)

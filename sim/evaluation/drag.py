@@ -1,18 +1,22 @@
-"""Swings from wall to wall: the play that a dragged part's swing leaves out.
+"""Extremes at a wall: what the part's swing leaves out of the jack's.
 
-The invariant: a part dragged by a wall of its hole touches that wall. Moving in +, it
-is pushed by the wall behind it (the contact force on it along the axis is positive)
-and sits at the jack's position less that wall's gap; moving in -, at the jack's plus
-the other wall's gap. The two gaps add up to the play across the opening (twice the
-clearance), so a swing between two extremes that the part reached each pushed by the
-wall behind it is the jack's swing less the play, exactly, wherever the part sat in the
-hole before: the jack's swing is the part's plus the play. An extreme that the part
-reached with no force toward it may have overshot toward the other wall, so it adds
-nothing.
+The invariant: where the part touches a wall of its hole it sits at that wall's gap
+from the jack's position, and the two walls' gaps add up to the play across the opening
+(twice the clearance). At an extreme the part reached pushed by the wall behind it (the
+force on it along the axis toward the extreme: it was dragged there), the jack's
+position lies half the play beyond the part's; at one where it hit the wall ahead (a
+push against its motion within ``impact_window``), half the play short of it, while
+the jack's own extreme may lie further still. So a swing plus, at each of its two
+ends, half the play (dragged) or minus half the play (hit) is the jack's swing, or,
+with a hit, a lower bound of it, wherever the part sat in the hole before. An extreme
+with neither adds nothing: the part floated within its play there.
 
-A force counts only from ``drag_force`` up: a latch's spring tab pushes the part with
-under a newton at no fixed gap, so in a hole with a latch only a larger force is a
-wall's (:meth:`~sim.evaluation.config.EvaluationConfig.resolved`).
+A push counts only from ``drag_force`` up, and only its part beyond what friction on
+the contact's other components could make (a floor drags the part at no gap, see
+:func:`~sim.evaluation._step_kernel.fold_step`). A latch's spring tab pushes the part
+at no fixed gap, and through it a wall holds the part at the tab's compression, so
+where there is a latch the rule is off
+(:meth:`~sim.evaluation.config.EvaluationConfig.resolved`).
 """
 
 from __future__ import annotations
@@ -20,45 +24,48 @@ from __future__ import annotations
 from sim.evaluation._jit import kernel
 from sim.evaluation.swing import KEPT, SwingTrack
 
-__all__ = ["dragged", "running_play", "swing_play"]
+__all__ = ["running_gaps", "swing_gaps", "wall_gap"]
 
 
 @kernel
-def dragged(value: float, neighbour: float, force: float, drag_force: float) -> bool:
-    """Whether an extreme ``value`` [m] (a maximum where above its ``neighbour`` extreme,
-    a minimum where below) was reached with the contact force ``force`` [N] toward it,
-    of at least ``drag_force``."""
-    return (value - neighbour) * force > 0.0 and abs(force) >= drag_force
+def wall_gap(toward: float, against: float, drag_force: float, play: float) -> float:
+    """What the jack's extreme lies beyond the part's [m], from the push toward the
+    extreme at it (``toward``, [N], signed along the motion) and the largest push
+    against the motion just after it (``against`` [N], >= 0): minus half the ``play``
+    where the part hit the wall ahead, plus half where the wall behind dragged it, else 0."""
+    if against >= drag_force and against > 0.0:
+        return -0.5 * play
+    if toward >= drag_force and toward > 0.0:
+        return 0.5 * play
+    return 0.0
 
 
 @kernel
-def _confirmed_dragged(s: SwingTrack, ax: int, j: int, drag_force: float) -> bool:
-    c = s.confirmed[ax]
-    n = int(s.n_confirmed[ax])
-    if j + 1 < min(n, KEPT):
-        return dragged(c[j], c[j + 1], s.f_confirmed[ax, j], drag_force)
-    if j >= 1:
-        return dragged(c[j], c[j - 1], s.f_confirmed[ax, j], drag_force)
-    return False
+def _confirmed_gap(s: SwingTrack, ax: int, j: int, drag_force: float, play: float) -> float:
+    """:func:`wall_gap` of confirmed extreme ``j`` (0 newest)."""
+    # the motion in progress runs from the newest confirmed extreme, so that one was
+    # reached moving the other way, and the ones before alternate
+    up = -s.direction[ax] if j % 2 == 0 else s.direction[ax]
+    return wall_gap(up * s.f_confirmed[ax, j], s.lead_confirmed[ax, j], drag_force, play)
 
 
 @kernel
-def swing_play(s: SwingTrack, ax: int, j: int, drag_force: float, play: float) -> float:
+def swing_gaps(s: SwingTrack, ax: int, j: int, drag_force: float, play: float) -> float:
     """What the jack's swing adds to the confirmed swing from extreme ``j + 1`` to ``j``
-    (0 newest) [m]: ``play`` where both ends were reached dragged, else 0."""
+    (0 newest) at its two ends [m] (0 before there is that swing)."""
     if s.n_confirmed[ax] < j + 2.0 or j + 1 >= KEPT:
         return 0.0
-    both = _confirmed_dragged(s, ax, j, drag_force) and _confirmed_dragged(s, ax, j + 1, drag_force)
-    return play if both else 0.0
+    return _confirmed_gap(s, ax, j, drag_force, play) + _confirmed_gap(
+        s, ax, j + 1, drag_force, play
+    )
 
 
 @kernel
-def running_play(s: SwingTrack, ax: int, drag_force: float, play: float) -> float:
+def running_gaps(s: SwingTrack, ax: int, drag_force: float, play: float) -> float:
     """The same for the motion in progress, from the newest confirmed extreme to the
     running one [m]."""
     if s.n_confirmed[ax] < 1.0 or s.direction[ax] == 0.0:
         return 0.0
-    c0, e = s.confirmed[ax, 0], s.extreme[ax]
-    here = dragged(e, c0, s.f_extreme[ax], drag_force)
-    there = dragged(c0, e, s.f_confirmed[ax, 0], drag_force)
-    return play if here and there else 0.0
+    up = s.direction[ax]
+    here = wall_gap(up * s.f_extreme[ax], s.lead[ax], drag_force, play)
+    return here + _confirmed_gap(s, ax, 0, drag_force, play)

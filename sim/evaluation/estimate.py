@@ -25,7 +25,7 @@ import numpy as np
 from sim.evaluation._jit import kernel
 from sim.evaluation._step_kernel import N_LATERAL
 from sim.evaluation.config import EvaluationConfig, params_of
-from sim.evaluation.drag import swing_play
+from sim.evaluation.drag import swing_gaps
 from sim.evaluation.floor import half_swing_floor, last_swing
 from sim.evaluation.follow import mid_swing_distance, reference_distance
 from sim.evaluation.half_swing import through_reference
@@ -84,14 +84,14 @@ def _estimate_axis(s: SwingTrack, p: EstimateParams, out: Estimate, ax: int) -> 
     slow = reference_distance(s, ax, p.slow_rise, p.follow_rise)
     regular, s1, s2, period = regular_swings(s, ax, p.regular)
     if regular:
-        walls = swing_play(s, ax, 0, p.drag_force, p.play)
-        walls += swing_play(s, ax, 1, p.drag_force, p.play)
+        walls = swing_gaps(s, ax, 0, p.drag_force, p.play)
+        walls += swing_gaps(s, ax, 1, p.drag_force, p.play)
         out.amplitude[ax] = max(0.25 * (s1 + s2 + walls), slow)
         out.frequency[ax] = 1.0 / period if period > 0.0 else 0.0
         out.trust[ax] = 2
     elif through_reference(s, ax, p.swing_min, p.extreme_ratio):
         half = s.t_confirmed[ax, 0] - s.t_confirmed[ax, 1]
-        swing = last_swing(s, ax) + swing_play(s, ax, 0, p.drag_force, p.play)
+        swing = last_swing(s, ax) + swing_gaps(s, ax, 0, p.drag_force, p.play)
         out.amplitude[ax] = max(0.5 * swing, slow)
         out.frequency[ax] = 0.5 / half if half > 0.0 else 0.0
         out.trust[ax] = 1

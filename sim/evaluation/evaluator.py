@@ -105,9 +105,9 @@ class ForceStateEvaluator:
         self._states = ForceStates.empty(max(2, round(config.history / config.period)))
         self._state_params = ForceStateParams.of(config)
         self._state_out = ForceStateOut.empty()
-        #: (6, 3) the tick's deviation max, its time, min, its time [m, s], and its
-        #: largest wall push along each axis, + and - [N] (``fold_step``)
-        self.extremes = np.zeros((6, 3))
+        #: (8, 3) the tick's deviation max, its time, min, its time [m, s], and the
+        #: walls' pushes along each axis [N] (``fold_step``)
+        self.extremes = np.zeros((8, 3))
         reset_extremes(self.extremes)
         self.swing = SwingTrack.empty()
         self._swing_params = SwingParams.of(config)

@@ -13,7 +13,7 @@ half plus half the play is the jack's amplitude, or, mid-swing, a bound of it.
 from __future__ import annotations
 
 from sim.evaluation._jit import kernel
-from sim.evaluation.drag import running_play, swing_play
+from sim.evaluation.drag import running_gaps, swing_gaps
 from sim.evaluation.swing import SwingTrack
 
 __all__ = ["half_swing_floor", "last_swing"]
@@ -31,6 +31,6 @@ def last_swing(s: SwingTrack, ax: int) -> float:
 def half_swing_floor(s: SwingTrack, ax: int, drag_force: float, play: float) -> float:
     """Half the larger of the newest swing and the motion in progress [m], each with the
     play it left out where it ran from wall to wall."""
-    partial = abs(s.extreme[ax] - s.confirmed[ax, 0]) + running_play(s, ax, drag_force, play)
-    swing = last_swing(s, ax) + swing_play(s, ax, 0, drag_force, play)
+    partial = abs(s.extreme[ax] - s.confirmed[ax, 0]) + running_gaps(s, ax, drag_force, play)
+    swing = last_swing(s, ax) + swing_gaps(s, ax, 0, drag_force, play)
     return 0.5 * max(partial, swing)

@@ -55,6 +55,9 @@ class SwingTrack(NamedTuple):
             its sample [N] (positive at a maximum, negative at a minimum, 0 where none;
             :func:`~sim.evaluation._step_kernel.fold_step`), and the same for the
             confirmed extremes (:mod:`sim.evaluation.drag` reads them).
+        lead, lead_confirmed: the largest push against the motion within
+            ``impact_window`` s after the running extreme (a wall ahead that the part hit
+            there) [N, >= 0], and the same for the confirmed extremes.
     """
 
     direction: np.ndarray
@@ -72,23 +75,27 @@ class SwingTrack(NamedTuple):
     rise: np.ndarray
     f_extreme: np.ndarray
     f_confirmed: np.ndarray
+    lead: np.ndarray
+    lead_confirmed: np.ndarray
 
     @classmethod
     def empty(cls) -> SwingTrack:
-        kept = ("confirmed", "t_confirmed", "rise", "f_confirmed")
+        kept = ("confirmed", "t_confirmed", "rise", "f_confirmed", "lead_confirmed")
         return cls(**{f: np.zeros((3, KEPT) if f in kept else 3) for f in cls._fields})
 
 
 class SwingParams(NamedTuple):
     """The tracker's thresholds (:class:`EvaluationConfig` fields): ``reversal`` [m],
     ``reversal_fraction``, ``settle`` [s], ``base_alpha`` (the baseline's first-order
-    gain per tick, from ``baseline_time``), ``pre_contact_speed`` [m/s]."""
+    gain per tick, from ``baseline_time``), ``pre_contact_speed`` [m/s],
+    ``impact_window`` [s]."""
 
     reversal: float
     fraction: float
     settle: float
     base_alpha: float
     pre_contact_speed: float
+    impact_window: float
 
     @classmethod
     def of(cls, c: EvaluationConfig) -> SwingParams:
@@ -103,7 +110,9 @@ def _confirm(s: SwingTrack, ax: int) -> None:
         s.t_confirmed[ax, j] = s.t_confirmed[ax, j - 1]
         s.rise[ax, j] = s.rise[ax, j - 1]
         s.f_confirmed[ax, j] = s.f_confirmed[ax, j - 1]
+        s.lead_confirmed[ax, j] = s.lead_confirmed[ax, j - 1]
     s.f_confirmed[ax, 0] = s.f_extreme[ax]
+    s.lead_confirmed[ax, 0] = s.lead[ax]
     s.confirmed[ax, 0] = s.extreme[ax]
     s.t_confirmed[ax, 0] = s.t_extreme[ax]
     s.rise[ax, 0] = s.t_extreme[ax] - s.t_rise[ax]
@@ -117,13 +126,28 @@ def _extreme(s: SwingTrack, ax: int, value: float, t: float, force: float) -> No
     ``force`` [N] in its tick; its rise starts at the last crossing of the reference."""
     s.extreme[ax], s.t_extreme[ax], s.t_rise[ax] = value, t, s.t_cross[ax]
     s.f_extreme[ax] = force
+    s.lead[ax] = 0.0
+
+
+@kernel
+def _impacts(s: SwingTrack, p: SwingParams, ext: np.ndarray, t: float, ax: int) -> None:
+    """Keep the pushes against the motion within ``impact_window`` after the running
+    extreme and after the newest confirmed one (walls ahead that the part hit there)."""
+    d = s.direction[ax]
+    if d == 0.0:
+        return
+    if t - s.t_extreme[ax] <= p.impact_window:
+        s.lead[ax] = max(s.lead[ax], -ext[7, ax] if d > 0.0 else ext[6, ax])
+    if s.n_confirmed[ax] >= 1.0 and t - s.t_confirmed[ax, 0] <= p.impact_window:
+        back = ext[6, ax] if d > 0.0 else -ext[7, ax]  # the confirmed extreme's motion was -d
+        s.lead_confirmed[ax, 0] = max(s.lead_confirmed[ax, 0], back)
 
 
 @kernel
 def track(s: SwingTrack, p: SwingParams, ext: np.ndarray, t: float, active: bool) -> None:
     """Advance every lateral axis by one tick at ``t`` [s] with the tick's deviation
-    extremes ``ext`` (6, 3) (max, its time, min, its time, a wall's push at each);
-    ``active``: the part touched
+    extremes ``ext`` (8, 3) (max, its time, min, its time, the walls' pushes:
+    :func:`~sim.evaluation._step_kernel.fold_step`); ``active``: the part touched
     something within ``contact_hold`` s."""
     for ax in range(N_LATERAL):
         if ext[2, ax] > ext[0, ax]:
@@ -173,6 +197,7 @@ def track(s: SwingTrack, p: SwingParams, ext: np.ndarray, t: float, active: bool
                 _confirm(s, ax)
                 s.direction[ax] = 1.0
                 _extreme(s, ax, hi, t_hi, ext[4, ax])
+        _impacts(s, p, ext, t, ax)
         if t - s.t_extreme[ax] > p.settle:
             s.direction[ax] = 0.0
             s.n_confirmed[ax] = 0.0
