@@ -45,7 +45,7 @@ def _kept_until(trace, meta: dict[str, object]) -> None:
     end = start + 1.5 / float(meta["frequency_hz"])  # type: ignore[arg-type]
     n = int(np.searchsorted(trace.tick_t, end, side="right"))
     trace.steps = trace.steps[: int(trace.tick_steps[:n].astype(np.int64).sum())]
-    for name in ("tick_t", "tick_steps", "tick_in", "reseat", "judged"):
+    for name in ("tick_t", "tick_steps", "tick_in", "reseat", "judged", "spring"):
         setattr(trace, name, getattr(trace, name)[:n])
 
 

@@ -40,6 +40,10 @@ _IN_JACK_XY = 0.002
 _LATCH_RETURN = 0.6
 
 
+def _has_body(m: mujoco.MjModel, name: str) -> bool:
+    return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name) >= 0
+
+
 class Cell:
     """The simulated cell with its impedance-controlled arm.
 
@@ -68,6 +72,10 @@ class Cell:
         self._plug = m.body("plug").id
         #: the latch's qpos address, or None for a task without one
         self._latch_q = m.jnt_qposadr[m.joint("latch").id] if g.latch else None
+        #: the geoms that push the part at no fixed gap: a detent's ridges, a latch's tab
+        springs = ("detent_y+1", "detent_y-1", "latch_tab")
+        bodies = {m.body(b).id for b in springs if _has_body(m, b)}
+        self._springs = np.array([i for i in range(m.ngeom) if m.geom_bodyid[i] in bodies])
         self._fix_q = m.jnt_qposadr[m.joint("fixture_slide").id]
         self._fix_v = m.jnt_dofadr[m.joint("fixture_slide").id]
         self._fix_u = m.actuator("fixture_slide").id
@@ -208,6 +216,17 @@ class Cell:
             shift=disturbance.shift,
             shift_time=disturbance.shift_time,
             onset=self.data.time + disturbance.onset,
+        )
+
+    def touches_spring(self) -> bool:
+        """Whether a spring in the hole (a detent's ridge, a latch's tab) is in contact
+        now: it pushes the part at no fixed gap (the evaluation's walls,
+        :mod:`sim.evaluation.drag`)."""
+        if self._springs.size == 0:
+            return False
+        con = self.data.contact[: self.data.ncon]
+        return bool(
+            np.isin(con.geom1, self._springs).any() or np.isin(con.geom2, self._springs).any()
         )
 
     @property

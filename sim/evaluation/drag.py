@@ -24,7 +24,7 @@ from __future__ import annotations
 from sim.evaluation._jit import kernel
 from sim.evaluation.swing import KEPT, SwingTrack
 
-__all__ = ["running_gaps", "swing_gaps", "wall_gap"]
+__all__ = ["confirmed_gap", "running_gap", "running_gaps", "swing_gaps", "wall_gap"]
 
 
 @kernel
@@ -41,7 +41,7 @@ def wall_gap(toward: float, against: float, drag_force: float, play: float) -> f
 
 
 @kernel
-def _confirmed_gap(s: SwingTrack, ax: int, j: int, drag_force: float, play: float) -> float:
+def confirmed_gap(s: SwingTrack, ax: int, j: int, drag_force: float, play: float) -> float:
     """:func:`wall_gap` of confirmed extreme ``j`` (0 newest)."""
     # the motion in progress runs from the newest confirmed extreme, so that one was
     # reached moving the other way, and the ones before alternate
@@ -55,9 +55,15 @@ def swing_gaps(s: SwingTrack, ax: int, j: int, drag_force: float, play: float) -
     (0 newest) at its two ends [m] (0 before there is that swing)."""
     if s.n_confirmed[ax] < j + 2.0 or j + 1 >= KEPT:
         return 0.0
-    return _confirmed_gap(s, ax, j, drag_force, play) + _confirmed_gap(
-        s, ax, j + 1, drag_force, play
-    )
+    return confirmed_gap(s, ax, j, drag_force, play) + confirmed_gap(s, ax, j + 1, drag_force, play)
+
+
+@kernel
+def running_gap(s: SwingTrack, ax: int, drag_force: float, play: float) -> float:
+    """:func:`wall_gap` of the running extreme (0 while the tracker is quiet)."""
+    if s.direction[ax] == 0.0:
+        return 0.0
+    return wall_gap(s.direction[ax] * s.f_extreme[ax], s.lead[ax], drag_force, play)
 
 
 @kernel
@@ -66,6 +72,5 @@ def running_gaps(s: SwingTrack, ax: int, drag_force: float, play: float) -> floa
     running one [m]."""
     if s.n_confirmed[ax] < 1.0 or s.direction[ax] == 0.0:
         return 0.0
-    up = s.direction[ax]
-    here = wall_gap(up * s.f_extreme[ax], s.lead[ax], drag_force, play)
-    return here + _confirmed_gap(s, ax, 0, drag_force, play)
+    here = running_gap(s, ax, drag_force, play)
+    return here + confirmed_gap(s, ax, 0, drag_force, play)

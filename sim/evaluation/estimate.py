@@ -25,7 +25,7 @@ import numpy as np
 from sim.evaluation._jit import kernel
 from sim.evaluation._step_kernel import N_LATERAL
 from sim.evaluation.config import EvaluationConfig, params_of
-from sim.evaluation.drag import swing_gaps
+from sim.evaluation.drag import confirmed_gap, running_gap, swing_gaps
 from sim.evaluation.floor import half_swing_floor, last_swing
 from sim.evaluation.follow import mid_swing_distance, reference_distance
 from sim.evaluation.half_swing import through_reference
@@ -80,8 +80,12 @@ def _estimate_axis(s: SwingTrack, p: EstimateParams, out: Estimate, ax: int) -> 
         return
     floor = half_swing_floor(s, ax, p.drag_force, p.play)
     mid = mid_swing_distance(s, ax, p.swing_min, p.slow_rise, p.follow_rise)
+    if mid > 0.0:
+        mid += running_gap(s, ax, p.drag_force, p.play)
     out.amplitude_floor[ax] = max(floor, mid)
     slow = reference_distance(s, ax, p.slow_rise, p.follow_rise)
+    if slow > 0.0:
+        slow += confirmed_gap(s, ax, 0, p.drag_force, p.play)
     regular, s1, s2, period = regular_swings(s, ax, p.regular)
     if regular:
         walls = swing_gaps(s, ax, 0, p.drag_force, p.play)

@@ -60,6 +60,8 @@ class RunTrace:
         tick_t: (m,) tick times [s]. tick_steps: (m,) control steps in each tick.
         tick_in: (m, 9) per tick the expected force, its standard deviation [N] and the
             deviation [m]. reseat: (m,) the latch clicked at this tick.
+        spring: (m,) a spring in the hole touched the part in this tick (a set recorded
+            without it reads all False).
         judged: (m,) the largest amplitude the run's evaluator judged per tick [m].
         meta: the case (disturbance, seed, phase) and the run's times
             (``onset_s``, ``engaged_s``, ``latch_s``, ``end_s``).
@@ -74,7 +76,12 @@ class RunTrace:
     tick_in: np.ndarray
     reseat: np.ndarray
     judged: np.ndarray
+    spring: np.ndarray | None = None
     meta: dict[str, object] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.spring is None:
+            self.spring = np.zeros(self.tick_t.shape[0], dtype=np.bool_)
 
 
 @dataclass
@@ -86,7 +93,9 @@ class TraceRecorder:
     axes: np.ndarray = field(default_factory=lambda: np.eye(3))
     k0: int = 0
     _steps: list[np.ndarray] = field(default_factory=list)
-    _ticks: list[tuple[float, np.ndarray, bool, float, float, int]] = field(default_factory=list)
+    _ticks: list[tuple[float, np.ndarray, bool, float, float, int, bool]] = field(
+        default_factory=list
+    )
     _n: int = 0
 
     def begin(self, dt: float, axes: np.ndarray) -> None:
@@ -109,10 +118,11 @@ class TraceRecorder:
         peak: float,
         *,
         reseat: bool,
+        spring: bool = False,
     ) -> None:
         inputs = np.concatenate([f_exp, f_sigma, deviation])
         judged = float(judged_amplitude(a)[_LATERAL].max())
-        self._ticks.append((t, inputs, reseat, judged, peak, self._n))
+        self._ticks.append((t, inputs, reseat, judged, peak, self._n, spring))
         self._n = 0
 
     def finish(self, meta: dict[str, object], *, contact_force: float) -> RunTrace:
@@ -138,6 +148,7 @@ class TraceRecorder:
             tick_steps=n_steps[first:].astype(np.int16),
             tick_in=np.array([tk[1] for tk in kept], dtype=np.float32).reshape(-1, 9),
             reseat=np.array([tk[2] for tk in kept], dtype=np.bool_),
+            spring=np.array([tk[6] for tk in kept], dtype=np.bool_),
             judged=np.array([tk[3] for tk in kept], dtype=np.float32),
             meta=dict(meta),
         )
@@ -169,7 +180,8 @@ def replay(trace: RunTrace, config: EvaluationConfig, *, through: bool = False) 
             ev.step(steps[j, :3], steps[j, 3:], zero, k * trace.dt)
             k, j = k + 1, j + 1
         t = float(trace.tick_t[i])
-        a = ev.assess(t, inputs[i, :3], inputs[i, 3:6], inputs[i, 6:])
+        spring = bool(trace.spring[i]) if trace.spring is not None else False
+        a = ev.assess(t, inputs[i, :3], inputs[i, 3:6], inputs[i, 6:], spring=spring)
         if trace.reseat[i]:
             ev.reseat(inputs[i, 6:])
         judged[i] = judged_amplitude(a)[_LATERAL].max()
@@ -197,7 +209,7 @@ def stop_in_time(meta: dict[str, object], stop_s: float | None) -> bool:
     return in_period and (latch is None or stop_s < float(latch))  # type: ignore[arg-type]
 
 
-_ARRAYS = ("steps", "tick_t", "tick_steps", "tick_in", "reseat", "judged")
+_ARRAYS = ("steps", "tick_t", "tick_steps", "tick_in", "reseat", "judged", "spring")
 
 
 def _encode(steps: np.ndarray) -> np.ndarray:
@@ -240,7 +252,7 @@ def load_traces(path: Path) -> list[RunTrace]:
     """The traces :func:`save_traces` wrote to ``path``."""
     with np.load(path) as z:
         header = json.loads(bytes(z["header"]).decode())
-        arrays = {name: (z[name], z[f"{name}_offsets"]) for name in _ARRAYS}
+        arrays = {name: (z[name], z[f"{name}_offsets"]) for name in _ARRAYS if name in z}
         axes = z["axes"]
     traces = []
     for r, h in enumerate(header):

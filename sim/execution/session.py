@@ -261,7 +261,8 @@ class RunSession:
     ) -> None:
         cfg, ev, state, rec = self.cfg, self.evaluator.config, self.state, self.rec
         deviation = s.tcp_position - x_ref
-        a = self.evaluator.assess(s.time, f_exp, sigma, deviation)
+        spring = self.cell.touches_spring()
+        a = self.evaluator.assess(s.time, f_exp, sigma, deviation, spring=spring)
         self.assessment = a
         reseat = bool(s.latch and not self._seated)
         if reseat:
@@ -297,7 +298,7 @@ class RunSession:
             self._peak_after_engaged, fmag if state["engaged"] is not None else 0.0
         )
         if self.trace is not None:
-            self.trace.tick(s.time, f_exp, sigma, deviation, a, fmag, reseat=reseat)
+            self.trace.tick(s.time, f_exp, sigma, deviation, a, fmag, reseat=reseat, spring=spring)
         decision = stop_decision(ev, a, fmag)
         if decision is not None:
             self.stop = decision
