@@ -12,7 +12,7 @@ from typing import Any
 from sim.cell.geometry import CellGeometry
 from sim.errors import InvalidParameter
 
-__all__ = ["PlanSpec", "SuccessSpec", "parse"]
+__all__ = ["ComplianceSpec", "PlanSpec", "SuccessSpec", "parse"]
 
 _NAME_CHARS = set("abcdefghijklmnopqrstuvwxyz0123456789_-")
 
@@ -37,8 +37,25 @@ class PlanSpec:
     seat_speed: float = 0.003
 
 
+@dataclass(frozen=True, kw_only=True)
+class ComplianceSpec:
+    """How the arm holds the part across the insertion while it executes (x and y of the
+    base frame; along z the paper's values stay). ``damping_ratio``: the inner
+    impedance's, its damping ``2 ratio sqrt(K m)`` with the arm's apparent mass m of
+    2.5 kg. ``admittance_damping``: the admittance's D of eq. (4) [N s/m].
+
+    Damping in the inner loop resists every motion of the part, so a vibrating jack must
+    drag it: the contact force grows with the vibration's speed. Damping in the
+    admittance only shapes how fast the offset follows the force error. The defaults move
+    damping from the first to the second; RJ45 keeps the paper's (1.0 and 5 N s/m),
+    its latch tab pressing the plug to one wall."""
+
+    damping_ratio: float = 0.55
+    admittance_damping: float = 30.0
+
+
 _SECTIONS = {"name", "description", "part", "hole", "latch", "detent", "success", "plan"}
-_SECTIONS |= {"friction", "fixture"}
+_SECTIONS |= {"friction", "fixture", "compliance"}
 
 
 def _num(sec: Mapping[str, Any], where: str, key: str, lo: float, hi: float, default=None):
@@ -153,7 +170,19 @@ def parse(d: Mapping[str, Any]) -> dict[str, Any]:
             * _num(success, "success", "lateral_tolerance_mm", 0.1, 5.0, 2.0),
         ),
         plan=_plan(plan),
+        compliance=_compliance(d),
         spec=_plain(d),
+    )
+
+
+def _compliance(d: Mapping[str, Any]) -> ComplianceSpec:
+    sec = _section(d, "compliance", {"damping_ratio", "admittance_damping_n_s_per_m"})
+    base = ComplianceSpec()
+    return ComplianceSpec(
+        damping_ratio=_num(sec, "compliance", "damping_ratio", 0.2, 2.0, base.damping_ratio),
+        admittance_damping=_num(
+            sec, "compliance", "admittance_damping_n_s_per_m", 1.0, 200.0, base.admittance_damping
+        ),
     )
 
 

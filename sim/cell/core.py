@@ -16,6 +16,7 @@ the jack's frame; the slide (vibration, shift) acts along the jack's own y axis.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -204,6 +205,16 @@ class Cell:
     def set_gains(self, gains: ImpedanceGains) -> None:
         """New impedance gains; invalid gains raise and leave the old ones in force."""
         self.controller.set_gains(gains)
+
+    def compliant_gains(self) -> ImpedanceGains:
+        """The configured gains with the task's lateral damping ratio
+        (:class:`~sim.cell.task.ComplianceSpec`) where they set no damping: what an
+        execution holds the part with once it is in the hole."""
+        g = self.config.gains
+        if g.damping is not None or g.damping_ratio is not None:
+            return g
+        r = self.task.compliance.damping_ratio
+        return replace(g, damping_ratio=(r, r, 1.0))
 
     def set_disturbance(self, disturbance: Disturbance) -> None:
         """Start a fixture disturbance; its ``onset`` is relative to now."""

@@ -41,7 +41,9 @@ class ImpedanceGains:
 
     Attributes:
         stiffness: translational stiffness (3,) [N/m].
-        damping: translational damping (3,) [N s/m]; None: 2*sqrt(K * 2.5 kg).
+        damping: translational damping (3,) [N s/m]; None: 2 * ratio * sqrt(K * 2.5 kg).
+        damping_ratio: that ratio per axis (3,); None: 1 (a cell uses its task's,
+            :class:`~sim.cell.task.ComplianceSpec`).
         rot_stiffness: rotational stiffness (3,) [N m/rad].
         rot_damping: rotational damping (3,) [N m s/rad]; None: 2*sqrt(Kr * 0.05).
         nullspace_stiffness: posture stiffness [N m/rad].
@@ -50,6 +52,7 @@ class ImpedanceGains:
 
     stiffness: tuple[float, float, float] = (800.0, 800.0, 800.0)
     damping: tuple[float, float, float] | None = None
+    damping_ratio: tuple[float, float, float] | None = None
     rot_stiffness: tuple[float, float, float] = (40.0, 40.0, 40.0)
     rot_damping: tuple[float, float, float] | None = None
     nullspace_stiffness: float = 5.0
@@ -59,11 +62,12 @@ class ImpedanceGains:
         """Validated (6,) stiffness and (6,) damping vectors."""
         k = _vec3("stiffness", self.stiffness, *STIFFNESS_RANGE)
         kr = _vec3("rot_stiffness", self.rot_stiffness, *ROT_STIFFNESS_RANGE)
-        d = (
-            2.0 * np.sqrt(k * 2.5)
-            if self.damping is None
-            else _vec3("damping", self.damping, *DAMPING_RANGE)
-        )
+        if self.damping is None:
+            d = 2.0 * np.sqrt(k * 2.5)
+            if self.damping_ratio is not None:
+                d = d * _vec3("damping_ratio", self.damping_ratio, 0.0, 5.0)
+        else:
+            d = _vec3("damping", self.damping, *DAMPING_RANGE)
         dr = (
             2.0 * np.sqrt(kr * 0.05)
             if self.rot_damping is None

@@ -30,6 +30,9 @@ grams and seconds, as a TOML file (:func:`load_task`) or JSON (``POST /api/tasks
     entry_speed_mm_s = 3.0
     body_speed_mm_s = 6.0
     seat_speed_mm_s = 3.0
+    [compliance]             # how the arm holds the part across while executing
+    damping_ratio = 0.55     # the inner impedance's, along x and y
+    admittance_damping_n_s_per_m = 30.0
 
 ``[latch]`` (the RJ45 plug's spring tab) takes the tab's dimensions; ``friction`` and
 ``[fixture]`` (``mass_kg``, ``travel_mm``) are optional. A task without a latch is
@@ -45,11 +48,20 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sim.cell._task_spec import PlanSpec, SuccessSpec, parse
+from sim.cell._task_spec import ComplianceSpec, PlanSpec, SuccessSpec, parse
 from sim.cell.geometry import CellGeometry
 from sim.errors import InvalidParameter
 
-__all__ = ["BUILTIN", "DEFAULT_TASK", "PlanSpec", "SuccessSpec", "Task", "load_task", "task_names"]
+__all__ = [
+    "BUILTIN",
+    "DEFAULT_TASK",
+    "ComplianceSpec",
+    "PlanSpec",
+    "SuccessSpec",
+    "Task",
+    "load_task",
+    "task_names",
+]
 
 DEFAULT_TASK = "rj45"
 _NAME_CHARS = set("abcdefghijklmnopqrstuvwxyz0123456789_-")
@@ -64,6 +76,7 @@ class Task:
         description: one line.
         geometry: the cell's dimensions for this task.
         success: what counts as inserted. plan: the scripted demonstrator's.
+        compliance: how the arm holds the part across the insertion while executing.
         spec: the specification it was built from (mm, g), as given with defaults.
     """
 
@@ -72,6 +85,7 @@ class Task:
     geometry: CellGeometry = field(default_factory=CellGeometry)
     success: SuccessSpec = field(default_factory=SuccessSpec)
     plan: PlanSpec = field(default_factory=PlanSpec)
+    compliance: ComplianceSpec = field(default_factory=ComplianceSpec)
     spec: Mapping[str, Any] = field(default_factory=dict, compare=False)
 
     @property
@@ -118,6 +132,8 @@ _RJ45 = {
     "part": {"shape": "box", "width_mm": 11.7, "height_mm": 8.0, "length_mm": 22.0},
     "hole": {"clearance_mm": 0.2, "depth_mm": 15.0, "chamfer_mm": 1.5},
     "latch": {},
+    # the paper's cell: its latch tab presses the plug to one wall
+    "compliance": {"damping_ratio": 1.0, "admittance_damping_n_s_per_m": 5.0},
 }
 _USB_A = {
     "name": "usb_a",

@@ -45,6 +45,10 @@ import numpy as np
 from sim.control._admittance_kernel import admittance_step
 from sim.errors import InvalidParameter
 
+#: The paper's admittance damping (x, y, z) [N s/m]: light across (the offset follows a
+#: moving fixture up to ~10 Hz), heavy along the insertion.
+PAPER_DAMPING = (5.0, 5.0, 200.0)
+
 
 def _axes(
     name: str, value: tuple[float, float, float], lo: float, hi: float, *, open_low: bool = False
@@ -65,9 +69,11 @@ class AdmittanceConfig:
 
     Attributes:
         stiffness: K of eq. (4) [N/m]: how much offset a force error buys.
-        damping: D of eq. (4) [N s/m]. Light laterally (the offset follows a moving
-            fixture up to ~10 Hz), heavy along the insertion axis z so that the offset
-            does not lunge the plug forward when the latch gives way (the click).
+        damping: D of eq. (4) [N s/m]. Heavy along the insertion axis z so that the
+            offset does not lunge the plug forward when the latch gives way (the click).
+            None: :data:`PAPER_DAMPING` until the part is in the hole, then the task's
+            lateral damping (:class:`~sim.cell.task.ComplianceSpec`,
+            :meth:`Admittance.set_lateral_damping`).
         k_adm: K_adm of eq. (3) [N/m]: weight of the position error in the desired force.
         rc: admittance weight R_c (the paper's experiment uses 1).
         max_offset: bound on |delta| per axis [m] (the inner loop never strays further).
@@ -78,7 +84,7 @@ class AdmittanceConfig:
     """
 
     stiffness: tuple[float, float, float] = (300.0, 300.0, 600.0)
-    damping: tuple[float, float, float] = (5.0, 5.0, 200.0)
+    damping: tuple[float, float, float] | None = None
     k_adm: tuple[float, float, float] = (100.0, 100.0, 100.0)
     rc: float = 1.0
     max_offset: float = 0.004
@@ -89,7 +95,8 @@ class AdmittanceConfig:
 
     def __post_init__(self) -> None:
         _axes("stiffness", self.stiffness, 0.0, 1e5, open_low=True)
-        _axes("damping", self.damping, 0.0, 1e4)
+        if self.damping is not None:
+            _axes("damping", self.damping, 0.0, 1e4)
         _axes("k_adm", self.k_adm, 0.0, 1e5)
         for name in ("rc", "rc_translation", "rc_vibration"):
             v = getattr(self, name)
@@ -117,15 +124,27 @@ class Admittance:
             raise InvalidParameter(f"dt must be a positive number of seconds, got {dt}")
         self.config = config
         self.dt = dt
-        k = np.asarray(config.stiffness, dtype=np.float64)
-        self._d_dt = np.asarray(config.damping, dtype=np.float64) / dt
+        self._k = np.asarray(config.stiffness, dtype=np.float64)
+        self._d_dt = np.zeros(3)
+        self._den = np.zeros(3)
+        self._damp(PAPER_DAMPING if config.damping is None else config.damping)
         self._kadm = np.asarray(config.k_adm, dtype=np.float64)
-        self._den = k + self._d_dt
         self.offset = np.zeros(3)
         self.rc = np.full(3, config.rc)
         self._rc_goal = self.rc.copy()
 
+    def _damp(self, damping: tuple[float, float, float]) -> None:
+        self._d_dt[:] = np.asarray(damping, dtype=np.float64) / self.dt
+        self._den[:] = self._k + self._d_dt
+
+    def set_lateral_damping(self, damping: float) -> None:
+        """Eq. (4)'s D along x and y [N s/m] from now on (the offset carries over)."""
+        self._d_dt[:2] = damping / self.dt
+        self._den[:2] = self._k[:2] + self._d_dt[:2]
+
     def reset(self) -> None:
+        """Back to rest: no offset, the configured R_c and damping."""
+        self._damp(PAPER_DAMPING if self.config.damping is None else self.config.damping)
         self.offset[:] = 0.0
         self.rc[:] = self.config.rc
         self._rc_goal[:] = self.config.rc

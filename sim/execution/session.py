@@ -256,6 +256,14 @@ class RunSession:
             self.rec.event(s.time, "failed", "the reference ended without the latch engaged")
             self.phase = "done"
 
+    def _hold_in_hole(self) -> None:
+        """The part is in the hole: from now on the arm holds it with the task's lateral
+        compliance (:class:`~sim.cell.task.ComplianceSpec`), where the configuration sets
+        no damping of its own; on the approach it kept the paper's."""
+        self.cell.set_gains(self.cell.compliant_gains())
+        if self.cfg.admittance.damping is None:
+            self.adm.set_lateral_damping(self.cell.task.compliance.admittance_damping)
+
     def _evaluate(
         self, s: CellState, x_ref: np.ndarray, f_exp: np.ndarray, sigma: np.ndarray
     ) -> None:
@@ -285,6 +293,7 @@ class RunSession:
                 rec.event(s.time, "disturbance", f"{self.dist.kind} started (phase lead)")
         if state["engaged"] is None and s.depth >= 0.001:
             state["engaged"] = s.time
+            self._hold_in_hole()
             if self.dist.kind != "none" and state["onset"] is None:
                 self.cell.set_disturbance(self.dist)
                 state["onset"] = s.time

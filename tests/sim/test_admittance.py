@@ -37,6 +37,27 @@ def test_step_force_error_matches_the_closed_form_of_the_discrete_law() -> None:
     assert ff[0] == pytest.approx(e)  # the feedforward realises the expected force
 
 
+def test_lateral_damping_set_mid_run_is_the_law_with_that_damping() -> None:
+    """From the step it is set, the offset follows eq. (4) with the new D across (x, y),
+    from where it was; along z the configured D stays; a reset restores the paper's."""
+    dt, e = 0.001, 0.6
+    cfg = AdmittanceConfig(k_adm=(0, 0, 0), ff_margin=100.0)
+    adm = Admittance(cfg, dt)
+    zero, f_exp = np.zeros(3), np.array([-e, -e, -e])
+    cmd, ff = np.zeros(3), np.zeros(3)
+    for _ in range(50):
+        adm.step(zero, zero, zero, f_exp, cmd, ff)
+    before = cmd.copy()
+    adm.set_lateral_damping(30.0)
+    adm.step(zero, zero, zero, f_exp, cmd, ff)
+    k = np.asarray(cfg.stiffness)
+    d = np.array([30.0, 30.0, 200.0]) / dt
+    assert cmd == pytest.approx((d * before + e) / (k + d), rel=1e-12)
+    adm.reset()
+    adm.step(zero, zero, zero, f_exp, cmd, ff)
+    assert cmd[0] == pytest.approx(e / (k[0] + 5.0 / dt), rel=1e-12)
+
+
 def test_position_term_and_weight_follow_eq3() -> None:
     """With R_c K_adm, a lag of the TCP behind the reference asks for more push."""
     cfg = AdmittanceConfig(stiffness=(100, 100, 100), damping=(0, 0, 0), k_adm=(50, 50, 50), rc=1)

@@ -89,9 +89,12 @@ def test_every_run_at_or_above_the_band_top_stops_in_time(replays):
 def test_a_replay_judges_what_the_run_judged(replays):
     """The harness is faithful: per tick the largest amplitude judged on the jack's
     lateral axes equals the recorded run's to within the set's quantisation (a change
-    to a rule moves these too: record the set again with ``scripts/record_traces.py``)."""
+    to a rule moves these too: record the set again with ``scripts/record_traces.py``).
+    The wall rule (``sim.evaluation.drag``) compares forces with thresholds, and the
+    set's 0.1 mN quantum can move a push across one: a few microns of judged amplitude,
+    a tenth of the smallest band."""
     worst = {_case(tr.meta): float(np.abs(r.judged - tr.judged).max()) for tr, r in replays}
-    off = {case: d for case, d in worst.items() if d > 1e-6}
+    off = {case: d for case, d in worst.items() if d > 1e-5}
     assert not off, off
 
 

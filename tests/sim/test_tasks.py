@@ -94,6 +94,38 @@ def test_the_detent_pushes_back_near_full_depth():
     assert at.max() > 0.5 and at.max() > 5 * max(above.max(), 0.01)
 
 
+def test_the_cell_knows_when_a_spring_touches_the_part():
+    """A detent's ridge pushes the part at no fixed gap: the evaluation's wall rule must
+    know (sim.evaluation.drag); a peg's hole has no spring."""
+    for name, expected in (("usb_a", True), ("peg_round_8", False)):
+        cell = Cell(CellConfig(task=load_task(name)))
+        cell.reset()
+        touched = []
+        mouth = cell.mouth_position()
+        for depth in np.linspace(0.0, cell.geometry.depth - 0.5e-3, 40):
+            cell.set_target(mouth - [0.0, 0.0, depth])
+            cell.step(150)
+            touched.append(cell.touches_spring())
+        assert any(touched) is expected, name
+        assert not touched[0]
+
+
+def test_a_task_holds_the_part_with_its_own_compliance():
+    """The paper's damping for RJ45; across the insertion, less in the inner loop and more
+    in the admittance for the others (from the part's engagement on)."""
+    assert load_task("rj45").compliance.damping_ratio == 1.0
+    assert load_task("rj45").compliance.admittance_damping == 5.0
+    peg = load_task("peg_round_12").compliance
+    assert peg.damping_ratio < 1.0 and peg.admittance_damping > 5.0
+    cell = Cell(CellConfig(task=load_task("peg_round_12")))
+    base = cell.controller.gains
+    held = cell.compliant_gains()
+    assert base.damping is None and base.damping_ratio is None
+    k, d = held.arrays()
+    _, d0 = base.arrays()
+    assert d[:2] == pytest.approx(peg.damping_ratio * d0[:2]) and d[2:] == pytest.approx(d0[2:])
+
+
 def test_a_task_from_a_toml_file(tmp_path: Path):
     path = tmp_path / "peg.toml"
     path.write_text(SQUARE_PEG)
@@ -120,6 +152,8 @@ def test_a_task_from_a_toml_file(tmp_path: Path):
         (_spec(hole={"colour": "red"}), "[hole] has unknown field(s) ['colour']"),
         ({**_spec(), "name": "Bad Name"}, "name must be 1-40 characters"),
         (_spec(part={"shape": "cone"}), "part.shape must be 'box' or 'cylinder'"),
+        (_spec(compliance={"damping_ratio": 0.05}), "compliance.damping_ratio must be within"),
+        (_spec(compliance={"stiffness": 1.0}), "[compliance] has unknown field(s)"),
     ],
 )
 def test_a_bad_specification_is_one_clear_error(spec, words):
