@@ -185,8 +185,9 @@ class ForceStateEvaluator:
         deviation (3,) [N] and the TCP's deviation from its reference (3,) [m] (used
         when no control-rate deviation was folded in since the last tick), base frame.
         ``spring``: a spring in the hole (a detent's ridge, a latch's tab) touched the
-        part this tick, so no push of the tick places the part at a wall's gap
-        (:mod:`sim.evaluation.drag`)."""
+        part this tick: it holds the part inward of the wall, so a push from behind
+        places it at no wall's gap (a hit ahead still bounds the hole's extreme,
+        :mod:`sim.evaluation.drag`)."""
         cfg = self.config
         f_exp = self.rt @ f_exp
         f_sigma = np.sqrt(self._rt2 @ (f_sigma * f_sigma))  # per axis, as if independent
@@ -204,7 +205,7 @@ class ForceStateEvaluator:
         if ext[2, 0] > ext[0, 0] and ext[2, 1] > ext[0, 1]:  # nothing folded this tick
             fold_deviation(deviation, np.zeros(3), t, ext, self.rt)
         if spring:
-            ext[4:8] = 0.0
+            ext[4:6] = 0.0
         if self._peak[0] >= cfg.contact_force:
             self._t_contact = t
         est = self._estimate
