@@ -39,8 +39,9 @@ class PlanSpec:
 
 @dataclass(frozen=True, kw_only=True)
 class ComplianceSpec:
-    """How the arm holds the part across the insertion while it executes (x and y of the
-    base frame; along z the paper's values stay). ``damping_ratio``: the inner
+    """How the arm holds the part across the insertion while it executes, from the part's
+    engagement on (x and y of the base frame; along z, and on the approach, the paper's
+    values stay). ``damping_ratio``: the inner
     impedance's, its damping ``2 ratio sqrt(K m)`` with the arm's apparent mass m of
     2.5 kg. ``admittance_damping``: the admittance's D of eq. (4) [N s/m].
 

@@ -155,32 +155,41 @@ def test_the_tube_shows_its_force_colours_around_the_taught_path(
     page.get_by_role("button", name="Show tube").click()
     _wait_text(page, r"Scene: .*tube: \d+ ellipsoids", timeout=30)
     _wait_text(page, r"tube: expected \|F\|", timeout=30)  # the legend
-    drawn(page)
-    shown = _pixels(page, artifacts, "tube-shown")
     page.get_by_role("button", name="Hide tube").click()
     studio.wait(lambda: "tube:" in _wait_text(page, r"^Scene:"), lambda v: not v, timeout=30)
     drawn(page)
     hidden = _pixels(page, artifacts, "tube-hidden")
-    page.get_by_role("button", name="Show tube").click()  # leave it drawn for the next test
+    page.get_by_role("button", name="Show tube").click()  # and leave it drawn for the next test
+    _wait_text(page, r"Scene: .*tube: \d+ ellipsoids", timeout=30)
 
     magnitude = np.linalg.norm(force, axis=1)
     colors = force_colors(magnitude, max(1.0, float(np.ceil(magnitude.max())))).astype(float)
     cam = Pinhole(p.look_at, p.position, p.fov_deg)
     above = position[:, 2] > mouth[2] + 0.003  # inside the jack the jack hides it
-    found = 0
-    for uv, c in zip(cam.project(position[above]), colors[above], strict=True):
-        u, v = int(round(uv[0])), int(round(uv[1]))
-        win = np.s_[max(v - 5, 0) : v + 6, max(u - 5, 0) : u + 6]
-        d = (shown[win] - hidden[win]).reshape(-1, 3).astype(float)
-        towards = (c - hidden[win].reshape(-1, 3)).astype(float)
-        big = np.linalg.norm(d, axis=1) > 20
-        cos = np.einsum("ij,ij->i", d, towards) / (
-            np.linalg.norm(d, axis=1) * np.linalg.norm(towards, axis=1) + 1e-9
-        )
-        found += bool(np.any(big & (cos > 0.85)))
     n = int(above.sum())
     assert n >= 10, n
-    assert found >= 0.8 * n, f"tube colours found at {found} of {n} reference samples"
+    uvs = cam.project(position[above])
+
+    def coloured() -> int:
+        """Reference samples whose window turned towards their force colour."""
+        drawn(page)
+        shown = _pixels(page, artifacts, "tube-shown")
+        found = 0
+        for uv, c in zip(uvs, colors[above], strict=True):
+            u, v = int(round(uv[0])), int(round(uv[1]))
+            win = np.s_[max(v - 5, 0) : v + 6, max(u - 5, 0) : u + 6]
+            d = (shown[win] - hidden[win]).reshape(-1, 3).astype(float)
+            towards = (c - hidden[win].reshape(-1, 3)).astype(float)
+            big = np.linalg.norm(d, axis=1) > 20
+            cos = np.einsum("ij,ij->i", d, towards) / (
+                np.linalg.norm(d, axis=1) * np.linalg.norm(towards, axis=1) + 1e-9
+            )
+            found += bool(np.any(big & (cos > 0.85)))
+        return found
+
+    # the scene's line counts the ellipsoids the server sent; on a loaded machine the
+    # browser draws the last of them a few frames later
+    studio.wait(coloured, lambda found: found >= 0.8 * n, timeout=30, period=0.5)
 
 
 def _type_time(page: Any, box: Any, at: float, tries: int = 3) -> str:
