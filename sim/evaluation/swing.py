@@ -88,7 +88,7 @@ class SwingParams(NamedTuple):
     """The tracker's thresholds (:class:`EvaluationConfig` fields): ``reversal`` [m],
     ``reversal_fraction``, ``settle`` [s], ``base_alpha`` (the baseline's first-order
     gain per tick, from ``baseline_time``), ``pre_contact_speed`` [m/s],
-    ``impact_window`` [s]."""
+    ``impact_window`` [s], ``drag_force`` [N] (:mod:`sim.evaluation.drag`)."""
 
     reversal: float
     fraction: float
@@ -96,11 +96,18 @@ class SwingParams(NamedTuple):
     base_alpha: float
     pre_contact_speed: float
     impact_window: float
+    drag_force: float
 
     @classmethod
     def of(cls, c: EvaluationConfig) -> SwingParams:
         alpha = 1.0 - math.exp(-c.period / c.baseline_time)
-        return params_of(cls, c, fraction=float(c.reversal_fraction), base_alpha=alpha)
+        return params_of(
+            cls,
+            c,
+            fraction=float(c.reversal_fraction),
+            base_alpha=alpha,
+            drag_force=c.wall_drag_force,
+        )
 
 
 @kernel
@@ -127,6 +134,19 @@ def _extreme(s: SwingTrack, ax: int, value: float, t: float, force: float) -> No
     s.extreme[ax], s.t_extreme[ax], s.t_rise[ax] = value, t, s.t_cross[ax]
     s.f_extreme[ax] = force
     s.lead[ax] = 0.0
+
+
+@kernel
+def _needed(s: SwingTrack, p: SwingParams, ax: int, anchor: float, behind: float) -> float:
+    """How far the deviation must come back from the running extreme to confirm it [m]:
+    ``reversal_fraction`` of the motion, or, where the wall behind dragged the part to
+    the extreme and still pushes it (``behind`` [N], along the motion), twice
+    ``reversal``: a part that comes back against the wall that dragged it is carried
+    back by that wall, so the jack itself turned, which no shift does."""
+    carried = s.f_extreme[ax] >= p.drag_force and behind >= p.drag_force
+    if carried:
+        return 2.0 * p.reversal
+    return max(p.reversal, p.fraction * abs(s.extreme[ax] - anchor))
 
 
 @kernel
@@ -185,7 +205,7 @@ def track(s: SwingTrack, p: SwingParams, ext: np.ndarray, t: float, active: bool
             if hi > s.extreme[ax]:
                 _extreme(s, ax, hi, t_hi, ext[4, ax])
             back = s.extreme[ax] - lo if t_lo >= s.t_extreme[ax] else 0.0  # a min after the max
-            if back >= max(p.reversal, p.fraction * abs(s.extreme[ax] - anchor)):
+            if back >= _needed(s, p, ax, anchor, ext[6, ax]):
                 _confirm(s, ax)
                 s.direction[ax] = -1.0
                 _extreme(s, ax, lo, t_lo, ext[5, ax])
@@ -193,7 +213,7 @@ def track(s: SwingTrack, p: SwingParams, ext: np.ndarray, t: float, active: bool
             if lo < s.extreme[ax]:
                 _extreme(s, ax, lo, t_lo, ext[5, ax])
             back = hi - s.extreme[ax] if t_hi >= s.t_extreme[ax] else 0.0
-            if back >= max(p.reversal, p.fraction * abs(s.extreme[ax] - anchor)):
+            if back >= _needed(s, p, ax, anchor, -ext[7, ax]):
                 _confirm(s, ax)
                 s.direction[ax] = 1.0
                 _extreme(s, ax, hi, t_hi, ext[4, ax])
