@@ -41,9 +41,9 @@ class PlanSpec:
 class ComplianceSpec:
     """How the arm holds the part across the insertion while it executes, from the part's
     engagement on (x and y of the base frame; along z, and on the approach, the paper's
-    values stay). ``damping_ratio``: the inner
-    impedance's, its damping ``2 ratio sqrt(K m)`` with the arm's apparent mass m of
-    2.5 kg. ``admittance_damping``: the admittance's D of eq. (4) [N s/m].
+    values stay). ``damping_ratio``: the inner impedance's, its damping
+    ``2 ratio sqrt(K m)`` with the arm's apparent mass m of 2.5 kg.
+    ``admittance_damping``: the admittance's D of eq. (4) [N s/m].
 
     Damping in the inner loop resists every motion of the part, so a vibrating jack must
     drag it: the contact force grows with the vibration's speed. Damping in the

@@ -56,20 +56,28 @@ def reset_extremes(ext: np.ndarray) -> None:
 
 
 @kernel
+def _fold_axis(ext: np.ndarray, ax: int, d: float, t: float, up: float, down: float) -> None:
+    """One sample of axis ``ax`` into ``ext`` (8, 3): the deviation ``d`` [m] at ``t``
+    [s] and a wall's push on the part along +axis (``up`` >= 0) and -axis (``down``
+    <= 0) [N] (:func:`fold_step`)."""
+    ext[6, ax] = max(ext[6, ax], up)
+    ext[7, ax] = min(ext[7, ax], down)
+    if d > ext[0, ax]:
+        ext[0, ax], ext[1, ax], ext[4, ax] = d, t, up
+    if d < ext[2, ax]:
+        ext[2, ax], ext[3, ax], ext[5, ax] = d, t, down
+
+
+@kernel
 def fold_deviation(
     tcp: np.ndarray, x_ref: np.ndarray, t: float, ext: np.ndarray, rt: np.ndarray
 ) -> None:
     """Fold one deviation sample ``rt @ (tcp - x_ref)`` (3,) [m] at time ``t`` [s] into
-    the tick's extremes ``ext`` (4, 3): rows max, time of max, min, time of min; lateral
-    axes only."""
+    the tick's extremes ``ext`` (8, 3): rows max, time of max, min, time of min, with no
+    wall's push; lateral axes only."""
     for ax in range(N_LATERAL):
         d = axis_component(rt, tcp, ax) - axis_component(rt, x_ref, ax)
-        if d > ext[0, ax]:
-            ext[0, ax] = d
-            ext[1, ax] = t
-        if d < ext[2, ax]:
-            ext[2, ax] = d
-            ext[3, ax] = t
+        _fold_axis(ext, ax, d, t, 0.0, 0.0)
 
 
 @kernel
@@ -101,16 +109,7 @@ def fold_step(
         f = axis_component(rt, force, ax)
         perp = np.sqrt(max(force[0] ** 2 + force[1] ** 2 + force[2] ** 2 - f * f, 0.0))
         wall = max(abs(f) - mu * perp, 0.0)
-        if f > 0.0:
-            ext[6, ax] = max(ext[6, ax], wall)
-        else:
-            ext[7, ax] = min(ext[7, ax], -wall)
-        if d > ext[0, ax]:
-            ext[0, ax], ext[1, ax] = d, t
-            ext[4, ax] = wall if f > 0.0 else 0.0
-        if d < ext[2, ax]:
-            ext[2, ax], ext[3, ax] = d, t
-            ext[5, ax] = -wall if f < 0.0 else 0.0
+        _fold_axis(ext, ax, d, t, wall if f > 0.0 else 0.0, -wall if f < 0.0 else 0.0)
         if abs(f) <= np.min(wall_force):
             continue  # no band's contact
         w = 0 if f < 0.0 else 1

@@ -13,13 +13,12 @@ with neither adds nothing: the part floated within its play there.
 
 A push counts only from ``drag_force`` up, and only its part beyond what friction on
 the contact's other components could make (a floor drags the part at no gap, see
-:func:`~sim.evaluation._step_kernel.fold_step`). A detent's ridge stands inward of its wall and
-gives as the part passes: a push from behind through it places the part short of the
-wall's gap, so while a spring touches the part only hits count (the evaluator drops the
-tick's pushes from behind). A latch's spring tab pushes the part
-at no fixed gap, and through it a wall holds the part at the tab's compression, so
-where there is a latch the rule is off
-(:meth:`~sim.evaluation.config.EvaluationConfig.resolved`).
+:func:`~sim.evaluation._step_kernel.fold_step`). A detent's ridge stands inward of its
+wall and gives as the part passes: a push from behind through it places the part short
+of the wall's gap, so while a spring touches the part only hits count (the evaluator
+drops the tick's pushes from behind). A latch's spring tab pushes the part at no fixed
+gap, and through it a wall holds the part at the tab's compression, so where there is a
+latch the rule is off (:meth:`~sim.evaluation.config.EvaluationConfig.resolved`).
 """
 
 from __future__ import annotations

@@ -170,6 +170,8 @@ def replay(trace: RunTrace, config: EvaluationConfig, *, through: bool = False) 
     ev = ForceStateEvaluator(config, trace.dt, axes=trace.axes)
     steps = trace.steps.astype(np.float64)
     inputs = trace.tick_in.astype(np.float64)
+    springs = trace.spring
+    assert springs is not None  # RunTrace fills it in
     zero = np.zeros(3)
     judged = np.zeros(trace.tick_t.shape[0])
     k, j = trace.k0, 0
@@ -180,8 +182,7 @@ def replay(trace: RunTrace, config: EvaluationConfig, *, through: bool = False) 
             ev.step(steps[j, :3], steps[j, 3:], zero, k * trace.dt)
             k, j = k + 1, j + 1
         t = float(trace.tick_t[i])
-        spring = bool(trace.spring[i]) if trace.spring is not None else False
-        a = ev.assess(t, inputs[i, :3], inputs[i, 3:6], inputs[i, 6:], spring=spring)
+        a = ev.assess(t, inputs[i, :3], inputs[i, 3:6], inputs[i, 6:], spring=bool(springs[i]))
         if trace.reseat[i]:
             ev.reseat(inputs[i, 6:])
         judged[i] = judged_amplitude(a)[_LATERAL].max()
